@@ -1,0 +1,368 @@
+"""The thin FMI boundary shared by the crane FMUs.
+
+Every crane FMU class subclasses :class:`CraneFmu`. The class declares its variables with
+:meth:`CraneFmu.parameter`, :meth:`CraneFmu.input` and :meth:`CraneFmu.output` (each with a unit, a
+description and, for parameters and inputs, an allowed range), and implements four hooks:
+
+``initialize_model()``
+    Called once in ``fmi2ExitInitializationMode`` after every parameter has been checked against its range.
+    Build the physics objects from the parameter values here and compile numba kernels here (pythonfmu
+    instantiates the class at build time, so ``__init__`` must stay cheap and must not compile).
+``advance(current_time, step_size)``
+    Compute one communication step from the current inputs and write the outputs. Raise :class:`ModelError`
+    with a message to refuse a step (for example a Newton iteration that did not converge).
+``state_arrays() -> dict[str, numpy.ndarray]`` and ``load_state_arrays(arrays)``
+    The internal state that is not an FMI variable (integrator states, filter memories, energy integrals), for
+    ``fmi2GetFMUstate``/``fmi2SetFMUstate``/serialisation. Return copies; load by copying in.
+
+What the base class guarantees, so that each FMU does not write it again:
+
+* Inputs are checked at the start of every ``doStep``: a NaN, an infinity or a value outside the declared
+  range refuses the step with a log message naming the variable, its value and the allowed range.
+  Parameters are checked the same way in ``fmi2ExitInitializationMode`` and before every step (a tunable
+  parameter may change between steps).
+* pythonfmu 0.7 turns a Python exception inside an FMI call into ``fmi2Fatal`` and a ``do_step`` that returns
+  ``False`` into ``fmi2Discard``; it offers no way to return ``fmi2Error``. So nothing here lets an exception
+  escape: every failure is logged with ``fmi2Error`` severity and the step returns ``fmi2Discard``. The
+  outputs then keep their values from the last good step, so no NaN ever reaches an output.
+* A step size that is not positive and finite, or not a whole multiple of ``sample_time`` where the class
+  sets one, is refused the same way.
+* The FMU state holds the FMI variables, ``state_arrays()`` and the model's identity; a state or serialized
+  state that another model made is refused with a message.
+
+This file lives once in ``fmus/common`` and is linked into each FMU package (``crane_<name>/fmu_support.py``),
+so that every FMU bundles it under a module name of its own (``crane_mechanics.fmu_support`` and so on): all
+Python FMUs in one process share one ``sys.modules``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+from xml.etree.ElementTree import Element, SubElement
+
+import numpy as np
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.enums import Fmi2Status
+
+__all__ = ["CraneFmu", "ModelError"]
+
+_STATE_FORMAT = "crane-fmu-state/1"
+
+
+class ModelError(Exception):
+    """Raised by a model hook to refuse a step or an initialisation, with a message for the FMI log."""
+
+
+class _Checked:
+    """A declared Real or Integer variable with an allowed range, checked before it is used."""
+
+    __slots__ = ("maximum", "minimum", "name", "unit")
+
+    def __init__(self, name: str, unit: str, minimum: float | None, maximum: float | None) -> None:
+        self.name = name
+        self.unit = unit
+        self.minimum = -math.inf if minimum is None else float(minimum)
+        self.maximum = math.inf if maximum is None else float(maximum)
+
+    def problem(self, value: float) -> str | None:
+        """Return a message if ``value`` is not finite or outside the range, else None."""
+        if not math.isfinite(value):
+            return f"{self.name} = {value} is not a finite number; allowed range {self.range_text()}"
+        if value < self.minimum or value > self.maximum:
+            return f"{self.name} = {value!r} is outside its allowed range {self.range_text()}"
+        return None
+
+    def range_text(self) -> str:
+        unit = f" {self.unit}" if self.unit else ""
+        return f"[{self.minimum!r}, {self.maximum!r}]{unit}"
+
+
+class _AttributedReal(Real):
+    """A pythonfmu Real that also writes ``unit``, ``min`` and ``max`` into modelDescription.xml."""
+
+    def __init__(self, name: str, unit: str, minimum: float | None, maximum: float | None, **kwargs: Any):
+        super().__init__(name, **kwargs)
+        self.extra_attributes = {"unit": unit or None, "min": minimum, "max": maximum}
+
+    def to_xml(self) -> Element:
+        node = super().to_xml()
+        real = node.find("Real")
+        for key, value in self.extra_attributes.items():
+            if value is None or (isinstance(value, float) and not math.isfinite(value)):
+                continue
+            real.set(key, value if isinstance(value, str) else f"{value:.16g}")
+        return node
+
+
+def _encode(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return {"ndarray": value.tolist(), "dtype": str(value.dtype), "shape": list(value.shape)}
+    return value
+
+
+def _decode(value: Any) -> Any:
+    if isinstance(value, dict) and "ndarray" in value:
+        return np.array(value["ndarray"], dtype=value["dtype"]).reshape(value["shape"])
+    return value
+
+
+class CraneFmu(Fmi2Slave):
+    """Base class of the crane FMUs: declarations, input and parameter checks, failure handling, FMU state.
+
+    Class attributes a subclass may set:
+
+    ``sample_time``
+        If set [s], every communication step must be a whole multiple of it (a discrete controller).
+    ``model_version``
+        Written into the FMU state; a state from another version is refused.
+    """
+
+    sample_time: float | None = None
+    model_version: str = "1"
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self._checked_parameters: list[_Checked] = []
+        self._checked_inputs: list[_Checked] = []
+        self._output_names: list[str] = []
+        self._initialized = False
+        self._failed_permanently: str | None = None
+        self._units: set[str] = set()
+
+    # ----------------------------------------------------------------------------------------------------
+    # Declarations
+    # ----------------------------------------------------------------------------------------------------
+    def parameter(
+        self,
+        name: str,
+        start: float | int | bool | str,
+        unit: str = "",
+        description: str = "",
+        minimum: float | None = None,
+        maximum: float | None = None,
+        tunable: bool = False,
+    ) -> None:
+        """Declare a parameter, set ``self.<name>`` to ``start`` and check it against ``[minimum, maximum]``.
+
+        The Python type of ``start`` selects the FMI type (float: Real, int: Integer, bool: Boolean,
+        str: String). A tunable parameter may be changed between steps.
+        """
+        variability = Fmi2Variability.tunable if tunable else Fmi2Variability.fixed
+        self._declare(name, start, Fmi2Causality.parameter, variability, unit, description, minimum, maximum)
+        if not isinstance(start, (bool, str)):
+            self._checked_parameters.append(_Checked(name, unit, minimum, maximum))
+
+    def input(
+        self,
+        name: str,
+        start: float | int | bool,
+        unit: str = "",
+        description: str = "",
+        minimum: float | None = None,
+        maximum: float | None = None,
+    ) -> None:
+        """Declare an input, set ``self.<name>`` to ``start``; checked against its range before each step."""
+        variability = Fmi2Variability.continuous if isinstance(start, float) else Fmi2Variability.discrete
+        self._declare(name, start, Fmi2Causality.input, variability, unit, description, minimum, maximum)
+        if not isinstance(start, bool):
+            self._checked_inputs.append(_Checked(name, unit, minimum, maximum))
+
+    def output(self, name: str, start: float | int | bool, unit: str = "", description: str = "") -> None:
+        """Declare an output with an exact initial value (so that ``fmpy validate`` accepts the FMU)."""
+        variability = Fmi2Variability.continuous if isinstance(start, float) else Fmi2Variability.discrete
+        self._declare(name, start, Fmi2Causality.output, variability, unit, description, None, None)
+        self._output_names.append(name)
+
+    def _declare(
+        self,
+        name: str,
+        start: Any,
+        causality: Fmi2Causality,
+        variability: Fmi2Variability,
+        unit: str,
+        description: str,
+        minimum: float | None,
+        maximum: float | None,
+    ) -> None:
+        setattr(self, name, start)
+        keywords: dict[str, Any] = {"causality": causality, "variability": variability}
+        if description:
+            keywords["description"] = description
+        if causality == Fmi2Causality.output:
+            keywords["initial"] = Fmi2Initial.exact
+        if causality in (Fmi2Causality.input, Fmi2Causality.parameter):
+            keywords["start"] = start
+        if isinstance(start, bool):
+            variable = Boolean(name, **keywords)
+        elif isinstance(start, int):
+            variable = Integer(name, **keywords)
+        elif isinstance(start, float):
+            variable = _AttributedReal(name, unit, minimum, maximum, **keywords)
+            if unit:
+                self._units.add(unit)
+        elif isinstance(start, str):
+            variable = String(name, **keywords)
+        else:
+            raise TypeError(f"{name}: start value of unsupported type {type(start).__name__}")
+        self.register_variable(variable)
+
+    def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
+        """pythonfmu's model description plus the UnitDefinitions our units need, without a build timestamp.
+
+        The timestamp is optional in FMI 2.0 and would make two builds of the same sources differ.
+        """
+        root = super().to_xml(model_options or {})
+        root.attrib.pop("generationDateAndTime", None)
+        if self._units:
+            definitions = Element("UnitDefinitions")
+            for unit in sorted(self._units):
+                SubElement(definitions, "Unit", {"name": unit})
+            position = list(root).index(root.find("CoSimulation")) + 1
+            root.insert(position, definitions)
+        return root
+
+    # ----------------------------------------------------------------------------------------------------
+    # Hooks for subclasses
+    # ----------------------------------------------------------------------------------------------------
+    def initialize_model(self) -> None:
+        """Build the physics from the parameters (called once, in exit_initialization_mode)."""
+
+    def advance(self, current_time: float, step_size: float) -> None:  # pragma: no cover - abstract
+        """Advance the model by one communication step and write the outputs."""
+        raise NotImplementedError
+
+    def state_arrays(self) -> dict[str, np.ndarray]:
+        """Internal state that is not an FMI variable, as copies."""
+        return {}
+
+    def load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
+        """Restore the internal state returned by :meth:`state_arrays`."""
+
+    # ----------------------------------------------------------------------------------------------------
+    # FMI functions
+    # ----------------------------------------------------------------------------------------------------
+    def exit_initialization_mode(self) -> None:
+        problem = self._first_problem(self._checked_parameters)
+        if problem is None:
+            try:
+                self.initialize_model()
+                self._initialized = True
+            except ModelError as error:
+                problem = str(error)
+            except Exception as error:  # an exception escaping here would be fmi2Fatal
+                problem = f"initialisation failed: {type(error).__name__}: {error}"
+        if problem is not None:
+            self._failed_permanently = problem
+            self.log(problem, Fmi2Status.error)
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        if self._failed_permanently is not None:
+            self.log(f"cannot step: {self._failed_permanently}", Fmi2Status.error)
+            return False
+        if not self._initialized:
+            return self._refuse("doStep called before exitInitializationMode")
+        problem = self._step_size_problem(step_size)
+        if problem is None:
+            problem = self._first_problem(self._checked_inputs)
+        if problem is None:
+            problem = self._first_problem(self._checked_parameters)
+        if problem is not None:
+            return self._refuse(problem)
+        saved_outputs = [getattr(self, name) for name in self._output_names]
+        saved_state = self.state_arrays()
+        try:
+            self.advance(current_time, step_size)
+            problem = self._first_non_finite_output()
+        except ModelError as error:
+            problem = str(error)
+        except Exception as error:  # an exception escaping here would be fmi2Fatal
+            problem = f"step at t = {current_time!r} s failed: {type(error).__name__}: {error}"
+        if problem is None:
+            return True
+        for name, value in zip(self._output_names, saved_outputs, strict=True):
+            setattr(self, name, value)
+        self.load_state_arrays(saved_state)
+        return self._refuse(problem)
+
+    def _refuse(self, message: str) -> bool:
+        self.log(message, Fmi2Status.error)
+        return False
+
+    def _step_size_problem(self, step_size: float) -> str | None:
+        if not (step_size > 0.0 and math.isfinite(step_size)):
+            return f"communication step size = {step_size!r} s is not allowed; it must be positive and finite"
+        if self.sample_time is not None:
+            multiple = step_size / self.sample_time
+            if abs(multiple - round(multiple)) > 1e-9 or round(multiple) < 1:
+                return (
+                    f"communication step size = {step_size!r} s is not a whole multiple of the sample time "
+                    f"{self.sample_time!r} s"
+                )
+        return None
+
+    def _first_problem(self, checked: list[_Checked]) -> str | None:
+        for variable in checked:
+            problem = variable.problem(getattr(self, variable.name))
+            if problem is not None:
+                return problem
+        return None
+
+    def _first_non_finite_output(self) -> str | None:
+        for name in self._output_names:
+            value = getattr(self, name)
+            if isinstance(value, float) and not math.isfinite(value):
+                return f"the model computed {name} = {value}; the step is refused and the outputs are kept"
+        return None
+
+    # ----------------------------------------------------------------------------------------------------
+    # FMU state
+    # ----------------------------------------------------------------------------------------------------
+    def _identity(self) -> str:
+        return f"{type(self).__name__}/{self.model_version}"
+
+    def _get_fmu_state(self) -> dict[str, Any]:
+        variables = {variable.name: variable.getter() for variable in self.vars.values()}
+        return {
+            "format": _STATE_FORMAT,
+            "model": self._identity(),
+            "variables": variables,
+            "arrays": {key: np.array(value, copy=True) for key, value in self.state_arrays().items()},
+            "initialized": self._initialized,
+            "failed": self._failed_permanently,
+        }
+
+    def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        model = state.get("model") if isinstance(state, dict) else None
+        if not isinstance(state, dict) or state.get("format") != _STATE_FORMAT or model != self._identity():
+            message = f"refused an FMU state made by {model!r}; this FMU is {self._identity()!r}"
+            self.log(message, Fmi2Status.error)
+            # pythonfmu 0.7 has no error return here: mark the instance failed so its next step is refused.
+            self._failed_permanently = message
+            return
+        by_name = {variable.name: variable for variable in self.vars.values()}
+        for name, value in state["variables"].items():
+            variable = by_name.get(name)
+            if variable is not None and variable.setter is not None:
+                variable.setter(value)
+        self.load_state_arrays({key: np.array(value, copy=True) for key, value in state["arrays"].items()})
+        self._initialized = bool(state["initialized"])
+        self._failed_permanently = state["failed"]
+
+    @staticmethod
+    def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:
+        encoded = dict(state)
+        encoded["arrays"] = {key: _encode(value) for key, value in state["arrays"].items()}
+        # json writes floats with repr(), which round-trips every float64 exactly.
+        return json.dumps(encoded, sort_keys=True).encode("utf-8")
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes) -> dict[str, Any]:
+        try:
+            state = json.loads(data.decode("utf-8"))
+        except (UnicodeDecodeError, ValueError):
+            return {"format": None, "model": "unreadable bytes"}
+        if isinstance(state, dict) and isinstance(state.get("arrays"), dict):
+            state["arrays"] = {key: _decode(value) for key, value in state["arrays"].items()}
+        return state

@@ -1,0 +1,147 @@
+"""Fixed-step co-simulation algorithms: Gauss-Seidel and Jacobi coupling.
+
+Both advance every component from ``t_k = t_0 + k h`` to ``t_(k+1)``; time is computed from the step
+number, never accumulated, so that a run is reproducible bit for bit and matches other masters.
+
+``jacobi``
+    Exchange every connection from the outputs at ``t_k``, then step every component, then read every
+    output. The order does not matter. This is what libcosim's fixed-step algorithm and ecos do, so their
+    results can be compared bit for bit.
+``gauss-seidel``
+    Components are stepped one after another in a fixed order; each reads its inputs just before its own
+    step, so it sees the outputs at ``t_(k+1)`` of those stepped before it in the same macro step, and at
+    ``t_k`` of the others. The order is the order of the components in the SSD, unless one is given.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from master.errors import MasterError
+from master.observer import Recorder
+from master.slave import FmuCallError
+from master.system import Member, System
+
+COUPLINGS = ("gauss-seidel", "jacobi")
+
+
+class StepFailure(Exception):
+    """A component failed during a step; carries what the summary reports."""
+
+    def __init__(self, error: MasterError, time: float, step: int) -> None:
+        self.error = error
+        self.time = time
+        self.step = step
+        super().__init__(str(error))
+
+
+class FixedStepAlgorithm:
+    """Steps a :class:`System` with a fixed communication step and records each communication point."""
+
+    def __init__(
+        self, system: System, step_size: float, coupling: str, order: list[str] | None = None
+    ) -> None:
+        if coupling not in COUPLINGS:
+            raise MasterError(f"unknown coupling {coupling!r}; choose one of {', '.join(COUPLINGS)}")
+        if not (step_size > 0.0 and np.isfinite(step_size)):
+            raise MasterError(f"the step size must be positive and finite, not {step_size!r} s")
+        names = [c.name for c in system.structure.components]
+        if order is not None:
+            unknown = [n for n in order if n not in names]
+            if unknown or sorted(order) != sorted(names):
+                raise MasterError(
+                    f"--order must name every component exactly once ({', '.join(names)}); "
+                    f"got {', '.join(order)}",
+                    file=system.file,
+                    component=unknown[0] if unknown else None,
+                )
+            names = list(order)
+        self.system = system
+        self.step_size = step_size
+        self.coupling = coupling
+        self.order: list[Member] = [system.members[n] for n in names]
+        self._recording: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+
+    def initialize(self, start_time: float, stop_time: float) -> None:
+        """Set up, enter and exit initialisation mode, exchanging the start values once in between."""
+        try:
+            for member in self.order:
+                member.slave.setup_experiment(start_time, stop_time)
+                member.slave.enter_initialization_mode()
+            for member in self.order:
+                member.get_outputs()
+            for member in self.order:
+                member.set_inputs()
+            for member in self.order:
+                member.slave.exit_initialization_mode()
+                member.get_outputs()
+        except FmuCallError as error:
+            member = self.system.members[error.component]
+            raise MasterError(
+                f"initialisation failed: {error}", file=member.slave.source_label, component=error.component
+            ) from error
+
+    def prepare_recording(self, recorder: Recorder) -> None:
+        position = {(c.component, c.variable): i + 1 for i, c in enumerate(recorder.columns)}
+        self._recording = []
+        for member in self.order:
+            for buffer in member.outputs.values():
+                pairs = [
+                    (i, position[(member.name, name)])
+                    for i, name in enumerate(buffer.names)
+                    if (member.name, name) in position
+                ]
+                if pairs:
+                    indices, columns = (np.array(p) for p in zip(*pairs, strict=True))
+                    self._recording.append((buffer.view, indices, columns))
+
+    def record(self, recorder: Recorder, time: float) -> None:
+        row = recorder.data[recorder.rows]
+        row[0] = time
+        for view, indices, columns in self._recording:
+            row[columns] = view[indices]
+        recorder.rows += 1
+
+    def run(
+        self,
+        recorder: Recorder,
+        start_time: float,
+        steps: int,
+        after_step: Callable[[int, float], None] | None = None,
+    ) -> None:
+        """Take ``steps`` steps from ``start_time`` and record each point; raise :class:`StepFailure`."""
+        self.record(recorder, start_time)
+        step_size = self.step_size
+        jacobi = self.coupling == "jacobi"
+        order = self.order
+        for k in range(steps):
+            time = start_time + k * step_size
+            member = order[0]
+            try:
+                if jacobi:
+                    for member in order:
+                        member.set_inputs()
+                    for member in order:
+                        member.slave.do_step(time, step_size)
+                    for member in order:
+                        member.get_outputs()
+                else:
+                    for member in order:
+                        member.set_inputs()
+                        member.slave.do_step(time, step_size)
+                        member.get_outputs()
+            except FmuCallError as error:
+                raise StepFailure(
+                    MasterError(
+                        f"at t = {time!r} s: {error}",
+                        file=str(member.slave.source_label),
+                        component=member.name,
+                    ),
+                    time,
+                    k,
+                ) from error
+            self.record(recorder, start_time + (k + 1) * step_size)
+            if after_step is not None:
+                after_step(k + 1, start_time + (k + 1) * step_size)

@@ -1,0 +1,81 @@
+"""Recording results and writing them so that no half file is ever left behind.
+
+The recorder keeps one preallocated row per communication point in memory (a 120 s run at 1 ms with 30
+columns is 29 MB) and writes the FMI cross-check CSV at the end of the run, also when the run failed or was
+interrupted: it then writes the rows that were completed. Files are written to a temporary name in the same
+folder and renamed, which is atomic on POSIX file systems.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Column:
+    """A recorded variable: ``component.variable`` of an FMI type."""
+
+    component: str
+    variable: str
+    type_name: str
+
+    @property
+    def label(self) -> str:
+        return f"{self.component}.{self.variable}"
+
+
+class Recorder:
+    """Rows of recorded values, time first, filled in place by the stepping loop."""
+
+    def __init__(self, columns: list[Column], steps: int) -> None:
+        self.columns = columns
+        self.data = np.zeros((steps + 1, len(columns) + 1))
+        self.rows = 0  # how many rows hold results
+
+    def values(self) -> np.ndarray:
+        """The completed rows (a view)."""
+        return self.data[: self.rows]
+
+    def write_csv(self, path: Path) -> None:
+        """Write the completed rows as an FMI cross-check CSV: quoted header, ``time`` first.
+
+        Reals are written with ``repr``, the shortest text that reads back as the same float64, so a result
+        file is an exact record of the run and two identical runs give identical files.
+        """
+        header = ",".join(f'"{name}"' for name in ["time", *(c.label for c in self.columns)])
+        integer_columns = [i + 1 for i, c in enumerate(self.columns) if c.type_name != "Real"]
+        lines = [header]
+        for row in self.values().tolist():
+            for index in integer_columns:
+                row[index] = int(row[index])
+            lines.append(",".join(map(repr, row)))
+        atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8", newline="\n") as stream:
+            stream.write(text)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+        raise
+
+
+def write_json(path: Path, content: dict[str, Any]) -> None:
+    """Write a JSON file atomically, keys in the order given, floats exactly."""
+    atomic_write_text(path, json.dumps(content, indent=2, allow_nan=False) + "\n")

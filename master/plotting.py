@@ -1,0 +1,42 @@
+"""PNG figures of a run: one figure per component, one panel per recorded variable, against time."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from master.simulation import SimulationResult
+
+MAX_PANELS = 12
+
+
+def plot_results(result: SimulationResult, out: Path) -> list[Path]:
+    """Write ``<component>.png`` for each component with recorded variables; return the paths."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    time = result.column("time")
+    by_component: dict[str, list[str]] = {}
+    for column in result.columns:
+        by_component.setdefault(column.component, []).append(column.label)
+    written = []
+    for component, labels in by_component.items():
+        labels = labels[:MAX_PANELS]
+        figure, axes = plt.subplots(
+            len(labels), 1, sharex=True, squeeze=False, figsize=(8.0, 1.0 + 1.6 * len(labels))
+        )
+        for axis, label in zip(axes[:, 0], labels, strict=True):
+            axis.plot(time, result.column(label), linewidth=1.0)
+            axis.set_ylabel(label.split(".", 1)[1], fontsize=8)
+            axis.grid(True, alpha=0.3)
+        axes[-1, 0].set_xlabel("time [s]")
+        figure.suptitle(f"{component} ({result.status}, {result.summary['steps']} steps)")
+        figure.tight_layout()
+        path = out / f"{component}.png"
+        figure.savefig(path, dpi=100)
+        plt.close(figure)
+        written.append(path)
+    return written

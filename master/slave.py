@@ -1,0 +1,228 @@
+"""One FMI 2.0 co-simulation FMU instance, hosted by fmpy, with preallocated exchange buffers.
+
+fmpy loads the shared library and binds the FMI functions (``fmpy.fmi2.FMU2Slave``). For the per-step calls
+(``fmi2SetReal``, ``fmi2DoStep``, ``fmi2GetReal`` and their Integer and Boolean twins) this class calls the
+bound C functions directly with ctypes arrays allocated once, so the step loop allocates nothing; fmpy's
+convenience methods build new arrays and lists on every call.
+
+The FMU's log messages are kept (the last 200 per instance) so that an error can quote them.
+"""
+
+from __future__ import annotations
+
+import collections
+import ctypes
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from fmpy import read_model_description
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2StepFinishedTYPE,
+)
+from fmpy.fmi2 import fmi2True as FMI2_TRUE
+
+from master.errors import MasterError
+
+STATUS_NAMES = ["fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending"]
+FMI_TYPES = ("Real", "Integer", "Boolean")
+_CTYPES = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int}
+_NUMPY = {"Real": np.float64, "Integer": np.int32, "Boolean": np.int32}
+
+_libc = ctypes.CDLL(None)
+_libc.calloc.restype = ctypes.c_void_p
+_libc.calloc.argtypes = [ctypes.c_size_t, ctypes.c_size_t]
+_libc.free.argtypes = [ctypes.c_void_p]
+
+
+class FmuCallError(Exception):
+    """An FMI function returned fmi2Discard, fmi2Error or fmi2Fatal."""
+
+    def __init__(self, component: str, function: str, status: int, messages: list[str]) -> None:
+        self.component = component
+        self.function = function
+        self.status = status
+        self.messages = messages
+        log = "; ".join(messages[-5:]) if messages else "the FMU logged no message"
+        super().__init__(f"{function} returned {STATUS_NAMES[status]} ({log})")
+
+
+@dataclass(frozen=True)
+class VariableInfo:
+    """What the master needs to know of one model variable."""
+
+    name: str
+    value_reference: int
+    type_name: str  # Real, Integer, Boolean, String or Enumeration
+    causality: str
+    variability: str
+    start: object
+
+
+class ExchangeBuffer:
+    """A set of value references of one type and a value array, allocated once, with a numpy view."""
+
+    def __init__(self, type_name: str, names: list[str], value_references: list[int]) -> None:
+        self.type_name = type_name
+        self.names = list(names)
+        self.size = len(value_references)
+        self.value_references = (ctypes.c_uint * max(self.size, 1))(*value_references)
+        self.values = (_CTYPES[type_name] * max(self.size, 1))()
+        self.view = np.frombuffer(self.values, dtype=_NUMPY[type_name])[: self.size]
+
+
+class FmuSlave:
+    """An instantiated FMU: set start values, initialise, exchange through buffers, step, free."""
+
+    def __init__(self, component: str, unpacked: Path, source_label: str, echo_log: bool = False) -> None:
+        self.component = component
+        self.source_label = source_label
+        self.messages: collections.deque[str] = collections.deque(maxlen=200)
+        self.echo_log = echo_log
+        try:
+            self.model_description = read_model_description(str(unpacked), validate=True)
+        except Exception as error:
+            raise MasterError(
+                f"its modelDescription.xml cannot be read: {error}", file=source_label, component=component
+            ) from error
+        md = self.model_description
+        if md.coSimulation is None:
+            raise MasterError(
+                "the FMU does not support co-simulation", file=source_label, component=component
+            )
+        if md.fmiVersion != "2.0":
+            raise MasterError(
+                f"FMI version {md.fmiVersion} is not supported (only 2.0)",
+                file=source_label,
+                component=component,
+            )
+        self.variables: dict[str, VariableInfo] = {
+            v.name: VariableInfo(v.name, v.valueReference, v.type, v.causality, v.variability, v.start)
+            for v in md.modelVariables
+        }
+        self._callbacks = self._make_callbacks()
+        try:
+            self._fmu = FMU2Slave(
+                guid=md.guid,
+                unzipDirectory=str(unpacked),
+                modelIdentifier=md.coSimulation.modelIdentifier,
+                instanceName=component,
+            )
+        except Exception as error:
+            raise MasterError(
+                f"the FMU's binary cannot be loaded: {error}", file=source_label, component=component
+            ) from error
+        self._functions = self._fmu._functions
+        self._handle = None
+        self._state = "loaded"
+        self.can_handle_variable_step = bool(md.coSimulation.canHandleVariableCommunicationStepSize)
+
+    # --------------------------------------------------------------------------------------------------------
+    def variable(self, name: str, file: str | None = None) -> VariableInfo:
+        """The variable called ``name``, or a MasterError naming the component and the variable."""
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise MasterError(
+                "no such variable in the FMU's modelDescription.xml",
+                file=file or self.source_label,
+                component=self.component,
+                variable=name,
+            ) from None
+
+    def buffer(self, names: list[str], type_name: str) -> ExchangeBuffer:
+        return ExchangeBuffer(type_name, names, [self.variables[n].value_reference for n in names])
+
+    # --------------------------------------------------------------------------------------------------------
+    def _make_callbacks(self) -> fmi2CallbackFunctions:
+        def logger(environment, instance_name, status, category, message):
+            text = message.decode("utf-8", "replace") if message else ""
+            label = STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else str(status)
+            self.messages.append(f"[{label}] {text}")
+            if self.echo_log and status >= 1:
+                print(f"{self.component}: [{label}] {text}", flush=True)
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_libc.calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(_libc.free)
+        callbacks.stepFinished = fmi2StepFinishedTYPE()
+        return callbacks
+
+    def _check(self, function: str, status: int) -> None:
+        if status > 1:
+            if status == 4:
+                self._state = "fatal"
+            raise FmuCallError(self.component, function, status, list(self.messages))
+
+    def _call(self, function: str, *arguments: object) -> None:
+        self._check(function, self._functions[function](self._handle, *arguments))
+
+    # --------------------------------------------------------------------------------------------------------
+    def instantiate(self) -> None:
+        md = self.model_description
+        resources = (Path(self._fmu.unzipDirectory) / "resources").as_uri().encode("utf-8")
+        self._handle = self._functions["fmi2Instantiate"](
+            self.component.encode("utf-8"),
+            1,
+            md.guid.encode("utf-8"),
+            resources,
+            ctypes.byref(self._callbacks),
+            0,
+            1,
+        )
+        if not self._handle:
+            log = "; ".join(list(self.messages)[-5:]) or "the FMU logged no message"
+            raise MasterError(
+                f"fmi2Instantiate failed ({log})", file=self.source_label, component=self.component
+            )
+        self._fmu.component = self._handle
+        self._state = "instantiated"
+
+    def setup_experiment(self, start_time: float, stop_time: float) -> None:
+        self._call("fmi2SetupExperiment", 0, 0.0, start_time, 1, stop_time)
+
+    def enter_initialization_mode(self) -> None:
+        self._call("fmi2EnterInitializationMode")
+
+    def exit_initialization_mode(self) -> None:
+        self._call("fmi2ExitInitializationMode")
+        self._state = "stepping"
+
+    def set_values(self, buffer: ExchangeBuffer) -> None:
+        if buffer.size:
+            self._call(f"fmi2Set{buffer.type_name}", buffer.value_references, buffer.size, buffer.values)
+
+    def get_values(self, buffer: ExchangeBuffer) -> None:
+        if buffer.size:
+            self._call(f"fmi2Get{buffer.type_name}", buffer.value_references, buffer.size, buffer.values)
+
+    def set_string(self, name: str, value: str) -> None:
+        references = (ctypes.c_uint * 1)(self.variables[name].value_reference)
+        values = (ctypes.c_char_p * 1)(value.encode("utf-8"))
+        self._call("fmi2SetString", references, 1, values)
+
+    def do_step(self, time: float, step_size: float) -> None:
+        self._check("fmi2DoStep", self._functions["fmi2DoStep"](self._handle, time, step_size, FMI2_TRUE))
+
+    def terminate(self) -> None:
+        if self._state == "stepping":
+            self._state = "terminated"
+            self._call("fmi2Terminate")
+
+    def free(self) -> None:
+        """Free the instance and unload the library; safe to call twice. After fmi2Fatal nothing is called."""
+        if self._handle is not None and self._state != "fatal":
+            self._functions["fmi2FreeInstance"](self._handle)
+        self._handle = None
+        if self._state != "freed":
+            self._state = "freed"
+            try:
+                self._fmu.freeLibrary()
+            except Exception:
+                pass

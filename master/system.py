@@ -1,0 +1,308 @@
+"""The instantiated system: one FMU instance per component and the exchange plan of its connections.
+
+Building a :class:`System` checks everything a connection or a start value can get wrong before the first
+step, and names the file, component and variable of each problem: an unknown component or variable, an end
+that is not an output or not an input, two values of different FMI types, an input fed twice. An input that
+nothing feeds is allowed (it keeps its start value) and reported as a warning.
+
+The exchange plan groups the connections by (source component, target component, type), so that one
+exchange is one numpy gather-scatter per group between the preallocated buffers of :mod:`master.slave`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from master.errors import MasterError
+from master.fmu_cache import unpack_fmu
+from master.observer import Column
+from master.slave import FMI_TYPES, ExchangeBuffer, FmuSlave
+from master.system_structure import ComponentDescription, SystemStructure, parse_value
+
+
+@dataclass
+class Transfer:
+    """Connections from one component's outputs to another's inputs, of one FMI type."""
+
+    source: ExchangeBuffer
+    source_indices: np.ndarray
+    target: ExchangeBuffer
+    target_indices: np.ndarray
+    factor: np.ndarray | None  # None where every connection is the identity
+    offset: np.ndarray | None
+
+    def apply(self) -> None:
+        values = self.source.view[self.source_indices]
+        if self.factor is not None:
+            values = values * self.factor + self.offset
+        self.target.view[self.target_indices] = values
+
+
+@dataclass
+class Member:
+    """One component of the running system and its buffers."""
+
+    name: str
+    slave: FmuSlave
+    inputs: dict[str, ExchangeBuffer] = field(default_factory=dict)  # by FMI type: connected inputs
+    outputs: dict[str, ExchangeBuffer] = field(default_factory=dict)  # by FMI type: read after each step
+    transfers_in: list[Transfer] = field(default_factory=list)
+
+    def set_inputs(self) -> None:
+        for transfer in self.transfers_in:
+            transfer.apply()
+        for buffer in self.inputs.values():
+            self.slave.set_values(buffer)
+
+    def get_outputs(self) -> None:
+        for buffer in self.outputs.values():
+            self.slave.get_values(buffer)
+
+
+class System:
+    """The components of a :class:`SystemStructure`, loaded, instantiated and connected."""
+
+    def __init__(
+        self,
+        structure: SystemStructure,
+        fmu_overrides: dict[str, Path] | None = None,
+        start_values: dict[str, str] | None = None,
+        record: list[str] | None = None,
+        echo_log: bool = False,
+    ) -> None:
+        self.structure = structure
+        self.file = str(structure.file)
+        self.warnings: list[str] = []
+        self.members: dict[str, Member] = {}
+        fmu_overrides = dict(fmu_overrides or {})
+        for name in fmu_overrides:
+            structure.component(name)  # raises naming the file if unknown
+        try:
+            for description in structure.components:
+                self.members[description.name] = Member(
+                    description.name, self._load(description, fmu_overrides.get(description.name), echo_log)
+                )
+            for member in self.members.values():
+                member.slave.instantiate()
+            self._apply_start_values(start_values or {})
+            self.columns = self._plan(record)
+        except BaseException:
+            self.free()
+            raise
+
+    # ------------------------------------------------------------------------------------------------------
+    def _load(self, description: ComponentDescription, override: Path | None, echo_log: bool) -> FmuSlave:
+        if override is not None:
+            override = Path(override)
+            if not override.is_file():
+                raise MasterError(
+                    "the replacement FMU given with --fmu does not exist",
+                    file=str(override),
+                    component=description.name,
+                )
+            label, data = str(override), override.read_bytes()
+        elif description.fmu_path is not None:
+            label, data = str(description.fmu_path), description.fmu_path.read_bytes()
+        else:
+            label, data = f"{self.file}!{description.fmu_source}", description.fmu_bytes_loader()
+        unpacked = unpack_fmu(data, label, description.name)
+        return FmuSlave(description.name, unpacked, label, echo_log=echo_log)
+
+    def _apply_start_values(self, overrides: dict[str, str]) -> None:
+        values: dict[tuple[str, str], tuple[object, str]] = {}
+        for description in self.structure.components:
+            for parameter in description.parameters.values():
+                variable = self.members[description.name].slave.variable(parameter.variable, parameter.origin)
+                if variable.type_name != parameter.type_name:
+                    raise MasterError(
+                        f"the SSV gives a {parameter.type_name} value for a {variable.type_name} variable",
+                        file=parameter.origin,
+                        component=description.name,
+                        variable=parameter.variable,
+                    )
+                values[(description.name, parameter.variable)] = (parameter.value, parameter.origin)
+        for key, text in overrides.items():
+            component, _, name = key.partition(".")
+            if not name:
+                raise MasterError(f"--set {key}={text}: expected COMPONENT.VARIABLE=VALUE", file=self.file)
+            self.structure.component(component)
+            variable = self.members[component].slave.variable(name, "--set")
+            try:
+                value = parse_value(text, variable.type_name)
+            except ValueError as error:
+                raise MasterError(
+                    f"--set: {error} (the variable is {variable.type_name})",
+                    file=self.file,
+                    component=component,
+                    variable=name,
+                ) from error
+            values[(component, name)] = (value, "--set")
+        for (component, name), (value, origin) in values.items():
+            slave = self.members[component].slave
+            variable = slave.variables[name]
+            if variable.causality not in ("parameter", "input") or variable.variability == "constant":
+                raise MasterError(
+                    f"cannot be set: it is a {variable.variability} {variable.causality}",
+                    file=origin,
+                    component=component,
+                    variable=name,
+                )
+            if variable.type_name == "String":
+                slave.set_string(name, str(value))
+                continue
+            buffer = slave.buffer([name], variable.type_name)
+            buffer.view[0] = value
+            slave.set_values(buffer)
+
+    def _plan(self, record: list[str] | None) -> list[Column]:
+        connected_inputs: dict[tuple[str, str], str] = {}
+        fetch: dict[str, dict[str, list[str]]] = {m: {t: [] for t in FMI_TYPES} for m in self.members}
+        feed: dict[str, dict[str, list[str]]] = {m: {t: [] for t in FMI_TYPES} for m in self.members}
+        checked = []
+        for connection in self.structure.connections:
+            ends = []
+            for component, name, role in (
+                (connection.start_component, connection.start_variable, "output"),
+                (connection.end_component, connection.end_variable, "input"),
+            ):
+                if component not in self.members:
+                    raise MasterError(
+                        f"connection {connection.describe()}: no component named {component!r}",
+                        file=self.file,
+                        component=component,
+                        variable=name,
+                    )
+                variable = self.members[component].slave.variable(name, self.file)
+                if variable.causality != role:
+                    raise MasterError(
+                        f"connection {connection.describe()}: the {'start' if role == 'output' else 'end'}"
+                        f" must be an {role}, but it is a {variable.causality}",
+                        file=self.file,
+                        component=component,
+                        variable=name,
+                    )
+                if variable.type_name not in FMI_TYPES:
+                    raise MasterError(
+                        f"connection {connection.describe()}: {variable.type_name} variables cannot"
+                        " be connected",
+                        file=self.file,
+                        component=component,
+                        variable=name,
+                    )
+                ends.append(variable)
+            source, target = ends
+            if source.type_name != target.type_name:
+                raise MasterError(
+                    f"connection {connection.describe()}: type mismatch, {source.type_name} output "
+                    f"to {target.type_name} input",
+                    file=self.file,
+                    component=connection.end_component,
+                    variable=connection.end_variable,
+                )
+            if (connection.factor, connection.offset) != (1.0, 0.0) and source.type_name != "Real":
+                raise MasterError(
+                    f"connection {connection.describe()}: a LinearTransformation needs Real variables",
+                    file=self.file,
+                    component=connection.end_component,
+                    variable=connection.end_variable,
+                )
+            key = (connection.end_component, connection.end_variable)
+            if key in connected_inputs:
+                raise MasterError(
+                    f"input fed by two connections ({connected_inputs[key]} and {connection.describe()})",
+                    file=self.file,
+                    component=key[0],
+                    variable=key[1],
+                )
+            connected_inputs[key] = connection.describe()
+            _append_once(fetch[connection.start_component][source.type_name], connection.start_variable)
+            feed[connection.end_component][target.type_name].append(connection.end_variable)
+            checked.append((connection, source.type_name))
+
+        for member in self.members.values():
+            for variable in member.slave.variables.values():
+                if variable.causality == "input" and (member.name, variable.name) not in connected_inputs:
+                    self.warnings.append(
+                        f"{self.file}: {member.name}.{variable.name}: input is not connected; "
+                        f"it keeps its start value {variable.start}"
+                    )
+
+        columns = self._columns(record)
+        for column in columns:
+            _append_once(fetch[column.component][column.type_name], column.variable)
+
+        for member in self.members.values():
+            member.outputs = {
+                t: member.slave.buffer(fetch[member.name][t], t) for t in FMI_TYPES if fetch[member.name][t]
+            }
+            member.inputs = {
+                t: member.slave.buffer(feed[member.name][t], t) for t in FMI_TYPES if feed[member.name][t]
+            }
+
+        groups: dict[tuple[str, str, str], list] = {}
+        for connection, type_name in checked:
+            groups.setdefault((connection.start_component, connection.end_component, type_name), []).append(
+                connection
+            )
+        for (start, end, type_name), group in groups.items():
+            source = self.members[start].outputs[type_name]
+            target = self.members[end].inputs[type_name]
+            source_names = fetch[start][type_name]
+            target_names = feed[end][type_name]
+            factors = np.array([c.factor for c in group])
+            offsets = np.array([c.offset for c in group])
+            identity = bool(np.all(factors == 1.0) and np.all(offsets == 0.0))
+            self.members[end].transfers_in.append(
+                Transfer(
+                    source,
+                    np.array([source_names.index(c.start_variable) for c in group]),
+                    target,
+                    np.array([target_names.index(c.end_variable) for c in group]),
+                    None if identity else factors,
+                    None if identity else offsets,
+                )
+            )
+        return columns
+
+    def _columns(self, record: list[str] | None) -> list[Column]:
+        if record is None:
+            return [
+                Column(m.name, v.name, v.type_name)
+                for m in self.members.values()
+                for v in m.slave.variables.values()
+                if v.causality == "output" and v.type_name in FMI_TYPES
+            ]
+        columns = []
+        for item in record:
+            component, _, name = item.partition(".")
+            if not name:
+                raise MasterError(f"--record {item}: expected COMPONENT.VARIABLE", file=self.file)
+            self.structure.component(component)
+            variable = self.members[component].slave.variable(name, "--record")
+            if variable.type_name not in FMI_TYPES:
+                raise MasterError(
+                    f"{variable.type_name} variables cannot be recorded",
+                    file="--record",
+                    component=component,
+                    variable=name,
+                )
+            columns.append(Column(component, name, variable.type_name))
+        return columns
+
+    # ------------------------------------------------------------------------------------------------------
+    def free(self) -> None:
+        """Terminate and free every instance (safe to call more than once)."""
+        for member in self.members.values():
+            try:
+                member.slave.terminate()
+            except Exception:
+                pass
+            member.slave.free()
+
+
+def _append_once(names: list[str], name: str) -> None:
+    if name not in names:
+        names.append(name)

@@ -1,0 +1,63 @@
+"""Fixtures for the master's tests: small pythonfmu FMUs built once per session, and a CLI runner."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from master.ssp_writer import system_structure_xml
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent.parent
+
+
+@pytest.fixture(scope="session")
+def probe_fmus(build_script, tmp_path_factory) -> dict[str, Path]:
+    """ProbeSource.fmu and ProbeSink.fmu (tests/master/fmus), built with the project's build function."""
+    folder = tmp_path_factory.mktemp("probes")
+    return {
+        "source": build_script.build_fmu(HERE / "fmus" / "probe_source.py", [], folder),
+        "sink": build_script.build_fmu(HERE / "fmus" / "probe_sink.py", [], folder),
+    }
+
+
+@pytest.fixture
+def write_system(tmp_path):
+    """Write a bare .ssd in a fresh folder with the given FMUs copied beside it; return its path."""
+
+    def write(components: dict[str, Path], connections, parameters=None, name="system.ssd") -> Path:
+        folder = tmp_path / "system"
+        folder.mkdir(exist_ok=True)
+        sources = {}
+        for component, fmu in components.items():
+            shutil.copy(fmu, folder / fmu.name)
+            sources[component] = fmu.name
+        path = folder / name
+        path.write_text(system_structure_xml("test", sources, connections, parameters))
+        return path
+
+    return write
+
+
+@pytest.fixture
+def run_cli(tmp_path):
+    """Run ``python -m master ...`` as a user would; return the completed process (text output)."""
+
+    def run(*arguments: str, timeout: float = 120) -> subprocess.CompletedProcess:
+        environment = dict(os.environ)
+        return subprocess.run(
+            [sys.executable, "-m", "master", *map(str, arguments)],
+            cwd=ROOT,
+            env=environment,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+            check=False,
+        )
+
+    return run
