@@ -117,10 +117,17 @@ class CraneFmu(Fmi2Slave):
         If set [s], every communication step must be a whole multiple of it (a discrete controller).
     ``model_version``
         Written into the FMU state; a state from another version is refused.
+    ``can_handle_variable_step``
+        Written into modelDescription.xml (``canHandleVariableCommunicationStepSize``); False by default.
+
+    The state flags ``canGetAndSetFMUstate`` and ``canSerializeFMUstate`` are written true: a subclass that
+    returns its whole internal state from :meth:`state_arrays` makes them true statements, and its tests show
+    it (save, run, restore, rerun: bit-identical).
     """
 
     sample_time: float | None = None
     model_version: str = "1"
+    can_handle_variable_step: bool = False
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
@@ -213,7 +220,13 @@ class CraneFmu(Fmi2Slave):
 
         The timestamp is optional in FMI 2.0 and would make two builds of the same sources differ.
         """
-        root = super().to_xml(model_options or {})
+        options = {
+            "canGetAndSetFMUstate": True,
+            "canSerializeFMUstate": True,
+            "canHandleVariableCommunicationStepSize": self.can_handle_variable_step,
+            **(model_options or {}),
+        }
+        root = super().to_xml(options)
         root.attrib.pop("generationDateAndTime", None)
         if self._units:
             definitions = Element("UnitDefinitions")

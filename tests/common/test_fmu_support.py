@@ -1,0 +1,166 @@
+"""The shared FMU boundary (fmus/common/fmu_support.py) through real FMI calls, on a small probe FMU.
+
+What every crane FMU inherits: range and finiteness checks of inputs and parameters with messages naming
+the variable and its range; refused steps (fmi2Discard, since pythonfmu 0.7 cannot return fmi2Error) that
+keep the last good outputs and state; unit, min and max in modelDescription.xml; FMU state get/set and
+serialisation that restore everything, and refuse a state from another model.
+"""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+from fmpy.validation import validate_fmu
+
+HERE = Path(__file__).resolve().parent
+
+
+@pytest.fixture(scope="module")
+def probe_fmu(build_script, tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("support-probe")
+    return build_script.build_fmu(
+        HERE / "fmus" / "support_probe_fmu.py", [HERE / "fmus" / "support_probe_model"], folder
+    )
+
+
+class Instance:
+    """A probe instance with its log, stepped through fmpy's FMI 2.0 binding."""
+
+    def __init__(self, fmu: Path, name: str = "probe") -> None:
+        self.description = read_model_description(str(fmu))
+        self.references = {v.name: v.valueReference for v in self.description.modelVariables}
+        self.messages: list[str] = []
+        self.fmu = FMU2Slave(
+            guid=self.description.guid,
+            unzipDirectory=extract(str(fmu)),
+            modelIdentifier=self.description.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        self.fmu.instantiate(loggingOn=True)
+        self.fmu.setupExperiment(startTime=0.0)
+
+    def start(self, **parameters: float) -> None:
+        for name, value in parameters.items():
+            self.fmu.setReal([self.references[name]], [value])
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+
+    def step(self, time: float, u: float, step_size: float = 1e-3) -> int:
+        self.fmu.setReal([self.references["u"]], [u])
+        # The raw C function, to see the status code itself (fmpy's wrapper raises on fmi2Discard).
+        return self.fmu._functions["fmi2DoStep"](self.fmu.component, time, step_size, 1)
+
+    def y(self) -> float:
+        return self.fmu.getReal([self.references["y"]])[0]
+
+    def close(self) -> None:
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+@pytest.fixture
+def probe(probe_fmu, capfd):
+    instances = []
+
+    def make(name: str = "probe") -> Instance:
+        instances.append(Instance(probe_fmu, name))
+        return instances[-1]
+
+    yield make
+    for instance in instances:
+        instance.close()
+
+
+def test_model_description_is_valid_and_states_units_ranges_and_capabilities(probe_fmu):
+    assert validate_fmu(str(probe_fmu)) == []
+    with zipfile.ZipFile(probe_fmu) as archive:
+        text = archive.read("modelDescription.xml").decode()
+    assert 'unit="1/s"' in text and 'min="0"' in text and 'max="10"' in text
+    assert '<Unit name="m s"/>' in text and "generationDateAndTime" not in text
+    cosimulation = read_model_description(str(probe_fmu)).coSimulation
+    assert cosimulation.canGetAndSetFMUstate and cosimulation.canSerializeFMUstate
+    assert not cosimulation.canHandleVariableCommunicationStepSize
+
+
+def test_input_out_of_range_or_nan_refuses_the_step_and_keeps_outputs(probe, capfd):
+    instance = probe()
+    instance.start()
+    assert instance.step(0.0, 1.0) == 0
+    good = instance.y()
+    assert good == pytest.approx(2e-3)
+    for value, text in (
+        (1.5, "u = 1.5 is outside its allowed range [-1.0, 1.0] m"),
+        (float("nan"), "u = nan is not a finite number; allowed range [-1.0, 1.0] m"),
+        (float("inf"), "u = inf is not a finite number"),
+    ):
+        assert instance.step(1e-3, value) == 2  # fmi2Discard
+        assert text in capfd.readouterr().out
+        assert instance.y() == good
+    assert instance.step(1e-3, 0.5) == 2
+    assert "u = 0.5 is refused by this probe" in capfd.readouterr().out
+    assert instance.step(1e-3, -0.75) == 2  # the model computed NaN: refused, outputs and state kept
+    assert "the model computed y = nan" in capfd.readouterr().out
+    assert instance.y() == good
+    assert instance.step(1e-3, 1.0) == 0
+    assert instance.y() == pytest.approx(4e-3, rel=1e-12)  # the refused steps did not change the state
+
+
+def test_parameter_out_of_range_fails_initialisation_with_a_message(probe, capfd):
+    instance = probe()
+    instance.start(gain=-1.0)
+    assert "gain = -1.0 is outside its allowed range [0.0, 10.0] 1/s" in capfd.readouterr().out
+    assert instance.step(0.0, 0.1) == 2
+    assert "cannot step: gain = -1.0" in capfd.readouterr().out
+
+
+def test_bad_step_sizes_are_refused(probe, capfd):
+    instance = probe()
+    instance.start()
+    for step_size in (0.0, -1e-3, float("nan")):
+        assert instance.step(0.0, 0.1, step_size) == 2
+        assert "communication step size" in capfd.readouterr().out
+
+
+def test_state_round_trip_and_serialisation_are_bit_identical(probe):
+    instance = probe()
+    instance.start()
+    for k in range(10):
+        instance.step(k * 1e-3, 0.3)
+    state = instance.fmu.getFMUstate()
+    serialized = instance.fmu.serializeFMUstate(state)
+    first = []
+    for k in range(10, 20):
+        instance.step(k * 1e-3, -0.2 + 0.01 * k)
+        first.append(instance.y())
+    instance.fmu.setFMUstate(state)
+    again = []
+    for k in range(10, 20):
+        instance.step(k * 1e-3, -0.2 + 0.01 * k)
+        again.append(instance.y())
+    assert again == first
+    other = probe("other")
+    other.start()
+    other.fmu.setFMUstate(other.fmu.deSerializeFMUstate(serialized))
+    replayed = []
+    for k in range(10, 20):
+        other.step(k * 1e-3, -0.2 + 0.01 * k)
+        replayed.append(other.y())
+    assert replayed == first
+    instance.fmu.freeFMUstate(state)
+
+
+def test_a_state_from_another_model_is_refused(probe, capfd):
+    instance = probe()
+    instance.start()
+    foreign = b'{"format": "crane-fmu-state/1", "model": "CraneHydraulics/1", "variables": {}, "arrays": {}}'
+    state = instance.fmu.deSerializeFMUstate(foreign)
+    instance.fmu.setFMUstate(state)
+    assert (
+        "refused an FMU state made by 'CraneHydraulics/1'; this FMU is 'SupportProbe/1'"
+        in capfd.readouterr().out
+    )
+    assert instance.step(0.0, 0.1) == 2
