@@ -12,9 +12,9 @@ class RealTimeTimer:
     simulated time of its end passed). A real-time target would have missed that deadline.
     """
 
-    def __init__(self, start_time: float) -> None:
+    def __init__(self, start_time: float, wall_start: float | None = None) -> None:
         self.start_time = start_time
-        self.wall_start = time.perf_counter()
+        self.wall_start = time.perf_counter() if wall_start is None else wall_start
         self.overruns = 0
         self.max_lateness = 0.0
 
