@@ -119,14 +119,14 @@ def simulate(
         algorithm.initialize(start_time, start_time + steps * step_size)
         algorithm.prepare_recording(recorder)
         bar = _progress_bar(steps, progress)
-        timer = RealTimeTimer(start_time) if realtime else None
-        after_step = _after_step_hook(bar, timer)
         if on_start is not None:
             on_start(
                 f"simulating {structure.file}: {len(structure.components)} components, {start_time:g} to "
                 f"{start_time + steps * step_size:g} s in {steps} steps of {step_size:g} s ({coupling})"
             )
         loop_started = time.perf_counter()
+        timer = RealTimeTimer(start_time, wall_start=loop_started) if realtime else None
+        after_step = _after_step_hook(bar, timer)
         algorithm.run(recorder, start_time, steps, after_step)
     except StepFailure as failure:
         status, error, failure_time = "failed", failure.error, failure.time
