@@ -29,7 +29,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent
 sys.path.insert(0, str(ROOT))
 
-from master.ssp_writer import FIXED_ZIP_TIME, system_structure_xml, write_ssp  # noqa: E402
+from master.ssp_writer import FIXED_ZIP_TIME, connectors_of_fmu, system_structure_xml, write_ssp  # noqa: E402
 
 BUILD = ROOT / "build"
 CRANE_COMPONENTS = {
@@ -122,6 +122,7 @@ def build_examples(destination: Path) -> list[Path]:
         OSCILLATOR_CONNECTIONS,
         parameters={"controller": {"position_reference": 0.05}},
         stop_time=5.0,
+        connectors={"controller": connectors_of_fmu(controller), "plant": connectors_of_fmu(plant)},
     )
     ssp = write_ssp(
         destination / "oscillator.ssp",
@@ -136,7 +137,10 @@ def build_crane_ssp(fmu_folder: Path, destination: Path) -> Path | None:
     if not all(path.is_file() for path in fmus.values()):
         return None
     ssd = system_structure_xml(
-        "crane", {name: f"resources/{path.name}" for name, path in fmus.items()}, CRANE_CONNECTIONS
+        "crane",
+        {name: f"resources/{path.name}" for name, path in fmus.items()},
+        CRANE_CONNECTIONS,
+        connectors={name: connectors_of_fmu(path) for name, path in fmus.items()},
     )
     return write_ssp(destination, ssd, {f"resources/{path.name}": path for path in fmus.values()})
 

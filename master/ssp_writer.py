@@ -14,6 +14,25 @@ from xml.sax.saxutils import quoteattr
 from master.system_structure import NAMESPACES
 
 FIXED_ZIP_TIME = (1980, 1, 1, 0, 0, 0)
+SSC_TYPES = ("Real", "Integer", "Boolean", "String")
+# Every inline parameter set gets this name: ecos applies the sets of one name, chosen at its init
+# (``EcosSimulation.init(parameter_set="initial")``); libcosim and this master apply them all.
+PARAMETER_SET_NAME = "initial"
+
+
+def connectors_of_fmu(fmu: Path) -> list[tuple[str, str, str]]:
+    """The (name, kind, type) of every input, output and parameter of an FMU, in its variable order.
+
+    SSP tools such as libcosim require each connected variable to be declared as a connector of its
+    component; declaring all of them also documents the component's interface in the SSD.
+    """
+    from fmpy import read_model_description
+
+    connectors = []
+    for variable in read_model_description(str(fmu)).modelVariables:
+        if variable.causality in ("input", "output", "parameter") and variable.type in SSC_TYPES:
+            connectors.append((variable.name, variable.causality, variable.type))
+    return connectors
 
 
 def system_structure_xml(
@@ -22,15 +41,18 @@ def system_structure_xml(
     connections: Iterable[tuple[str, str]],
     parameters: Mapping[str, Mapping[str, float | int | bool | str]] | None = None,
     stop_time: float | None = None,
+    connectors: Mapping[str, list[tuple[str, str, str]]] | None = None,
 ) -> str:
     """The text of a SystemStructure.ssd.
 
     ``components`` maps a component name to its FMU source (a path relative to the .ssd, for example
     ``resources/CraneHydraulics.fmu``), in the order the components are to be written (the master's default
     Gauss-Seidel order). ``connections`` are ``("a.output", "b.input")`` pairs. ``parameters`` maps a
-    component to inline start values (written as ``ssv:ParameterSet``).
+    component to inline start values (written as ``ssv:ParameterSet``). ``connectors`` maps a component to
+    its connectors as (name, kind, type), see :func:`connectors_of_fmu`.
     """
     parameters = parameters or {}
+    connectors = connectors or {}
     lines = [
         '<?xml version="1.0" encoding="UTF-8"?>',
         f'<ssd:SystemStructureDescription xmlns:ssd="{NAMESPACES["ssd"]}" xmlns:ssc="{NAMESPACES["ssc"]}"'
@@ -43,13 +65,21 @@ def system_structure_xml(
             f'      <ssd:Component name={quoteattr(component)} type="application/x-fmu-sharedlibrary"'
             f" source={quoteattr(source)}>"
         )
+        if connectors.get(component):
+            lines.append("        <ssd:Connectors>")
+            for connector, kind, type_name in connectors[component]:
+                lines.append(
+                    f"          <ssd:Connector name={quoteattr(connector)} kind={quoteattr(kind)}>"
+                    f"<ssc:{type_name}/></ssd:Connector>"
+                )
+            lines.append("        </ssd:Connectors>")
         values = parameters.get(component, {})
         if values:
             lines += [
                 "        <ssd:ParameterBindings>",
                 "          <ssd:ParameterBinding>",
                 "            <ssd:ParameterValues>",
-                f'              <ssv:ParameterSet version="1.0" name={quoteattr(component + "-parameters")}>',
+                f'              <ssv:ParameterSet version="1.0" name="{PARAMETER_SET_NAME}">',
                 "                <ssv:Parameters>",
             ]
             for variable, value in values.items():
