@@ -12,9 +12,10 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy import read_model_description
 from fmpy.validation import validate_fmu
+
+from tests.fmi_host import FMI_DISCARD, FMI_OK, FmuInstance
 
 HERE = Path(__file__).resolve().parent
 
@@ -27,47 +28,12 @@ def probe_fmu(build_script, tmp_path_factory) -> Path:
     )
 
 
-class Instance:
-    """A probe instance with its log, stepped through fmpy's FMI 2.0 binding."""
-
-    def __init__(self, fmu: Path, name: str = "probe") -> None:
-        self.description = read_model_description(str(fmu))
-        self.references = {v.name: v.valueReference for v in self.description.modelVariables}
-        self.messages: list[str] = []
-        self.fmu = FMU2Slave(
-            guid=self.description.guid,
-            unzipDirectory=extract(str(fmu)),
-            modelIdentifier=self.description.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
-        self.fmu.instantiate(loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
-
-    def start(self, **parameters: float) -> None:
-        for name, value in parameters.items():
-            self.fmu.setReal([self.references[name]], [value])
-        self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
-
-    def step(self, time: float, u: float, step_size: float = 1e-3) -> int:
-        self.fmu.setReal([self.references["u"]], [u])
-        # The raw C function, to see the status code itself (fmpy's wrapper raises on fmi2Discard).
-        return self.fmu._functions["fmi2DoStep"](self.fmu.component, time, step_size, 1)
-
-    def y(self) -> float:
-        return self.fmu.getReal([self.references["y"]])[0]
-
-    def close(self) -> None:
-        self.fmu.terminate()
-        self.fmu.freeInstance()
-
-
 @pytest.fixture
-def probe(probe_fmu, capfd):
+def probe(probe_fmu):
     instances = []
 
-    def make(name: str = "probe") -> Instance:
-        instances.append(Instance(probe_fmu, name))
+    def make(name: str = "probe") -> FmuInstance:
+        instances.append(FmuInstance(probe_fmu, name))
         return instances[-1]
 
     yield make
@@ -89,31 +55,35 @@ def test_model_description_is_valid_and_states_units_ranges_and_capabilities(pro
 def test_input_out_of_range_or_nan_refuses_the_step_and_keeps_outputs(probe, capfd):
     instance = probe()
     instance.start()
-    assert instance.step(0.0, 1.0) == 0
-    good = instance.y()
+    assert instance.step(0.0, u=1.0) == FMI_OK
+    good = instance.get("y")[0]
     assert good == pytest.approx(2e-3)
     for value, text in (
         (1.5, "u = 1.5 is outside its allowed range [-1.0, 1.0] m"),
         (float("nan"), "u = nan is not a finite number; allowed range [-1.0, 1.0] m"),
         (float("inf"), "u = inf is not a finite number"),
     ):
-        assert instance.step(1e-3, value) == 2  # fmi2Discard
+        assert instance.step(1e-3, u=value) == FMI_DISCARD
         assert text in capfd.readouterr().out
-        assert instance.y() == good
-    assert instance.step(1e-3, 0.5) == 2
+        assert instance.get("y")[0] == good
+    assert instance.step(1e-3, u=0.5) == FMI_DISCARD
     assert "u = 0.5 is refused by this probe" in capfd.readouterr().out
-    assert instance.step(1e-3, -0.75) == 2  # the model computed NaN: refused, outputs and state kept
+    assert (
+        instance.step(1e-3, u=-0.75) == FMI_DISCARD
+    )  # the model computed NaN: refused, outputs and state kept
     assert "the model computed y = nan" in capfd.readouterr().out
-    assert instance.y() == good
-    assert instance.step(1e-3, 1.0) == 0
-    assert instance.y() == pytest.approx(4e-3, rel=1e-12)  # the refused steps did not change the state
+    assert instance.get("y")[0] == good
+    assert instance.step(1e-3, u=1.0) == FMI_OK
+    assert instance.get("y")[0] == pytest.approx(
+        4e-3, rel=1e-12
+    )  # the refused steps did not change the state
 
 
 def test_parameter_out_of_range_fails_initialisation_with_a_message(probe, capfd):
     instance = probe()
     instance.start(gain=-1.0)
     assert "gain = -1.0 is outside its allowed range [0.0, 10.0] 1/s" in capfd.readouterr().out
-    assert instance.step(0.0, 0.1) == 2
+    assert instance.step(0.0, u=0.1) == FMI_DISCARD
     assert "cannot step: gain = -1.0" in capfd.readouterr().out
 
 
@@ -121,7 +91,7 @@ def test_bad_step_sizes_are_refused(probe, capfd):
     instance = probe()
     instance.start()
     for step_size in (0.0, -1e-3, float("nan")):
-        assert instance.step(0.0, 0.1, step_size) == 2
+        assert instance.step(0.0, step_size, u=0.1) == FMI_DISCARD
         assert "communication step size" in capfd.readouterr().out
 
 
@@ -129,26 +99,26 @@ def test_state_round_trip_and_serialisation_are_bit_identical(probe):
     instance = probe()
     instance.start()
     for k in range(10):
-        instance.step(k * 1e-3, 0.3)
+        instance.step(k * 1e-3, u=0.3)
     state = instance.fmu.getFMUstate()
     serialized = instance.fmu.serializeFMUstate(state)
     first = []
     for k in range(10, 20):
-        instance.step(k * 1e-3, -0.2 + 0.01 * k)
-        first.append(instance.y())
+        instance.step(k * 1e-3, u=-0.2 + 0.01 * k)
+        first.append(instance.get("y")[0])
     instance.fmu.setFMUstate(state)
     again = []
     for k in range(10, 20):
-        instance.step(k * 1e-3, -0.2 + 0.01 * k)
-        again.append(instance.y())
+        instance.step(k * 1e-3, u=-0.2 + 0.01 * k)
+        again.append(instance.get("y")[0])
     assert again == first
     other = probe("other")
     other.start()
     other.fmu.setFMUstate(other.fmu.deSerializeFMUstate(serialized))
     replayed = []
     for k in range(10, 20):
-        other.step(k * 1e-3, -0.2 + 0.01 * k)
-        replayed.append(other.y())
+        other.step(k * 1e-3, u=-0.2 + 0.01 * k)
+        replayed.append(other.get("y")[0])
     assert replayed == first
     instance.fmu.freeFMUstate(state)
 
@@ -163,4 +133,4 @@ def test_a_state_from_another_model_is_refused(probe, capfd):
         "refused an FMU state made by 'CraneHydraulics/1'; this FMU is 'SupportProbe/1'"
         in capfd.readouterr().out
     )
-    assert instance.step(0.0, 0.1) == 2
+    assert instance.step(0.0, u=0.1) == FMI_DISCARD
