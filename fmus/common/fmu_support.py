@@ -19,8 +19,8 @@ What the base class guarantees, so that each FMU does not write it again:
 
 * Inputs are checked at the start of every ``doStep``: a NaN, an infinity or a value outside the declared
   range refuses the step with a log message naming the variable, its value and the allowed range.
-  Parameters are checked the same way in ``fmi2ExitInitializationMode`` and before every step (a tunable
-  parameter may change between steps).
+  Parameters are checked the same way in ``fmi2ExitInitializationMode``, and tunable parameters also before
+  every step (FMI 2.0 allows a host to change only those after initialisation).
 * pythonfmu 0.7 turns a Python exception inside an FMI call into ``fmi2Fatal`` and a ``do_step`` that returns
   ``False`` into ``fmi2Discard``; it offers no way to return ``fmi2Error``. So nothing here lets an exception
   escape: every failure is logged with ``fmi2Error`` severity and the step returns ``fmi2Discard``. The
@@ -39,6 +39,8 @@ from __future__ import annotations
 
 import json
 import math
+import operator
+import sys
 from typing import Any
 from xml.etree.ElementTree import Element, SubElement
 
@@ -132,6 +134,7 @@ class CraneFmu(Fmi2Slave):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         self._checked_parameters: list[_Checked] = []
+        self._checked_every_step: list[_Checked] = []  # inputs and tunable parameters
         self._checked_inputs: list[_Checked] = []
         self._output_names: list[str] = []
         self._initialized = False
@@ -160,6 +163,8 @@ class CraneFmu(Fmi2Slave):
         self._declare(name, start, Fmi2Causality.parameter, variability, unit, description, minimum, maximum)
         if not isinstance(start, (bool, str)):
             self._checked_parameters.append(_Checked(name, unit, minimum, maximum))
+            if tunable:
+                self._checked_every_step.append(self._checked_parameters[-1])
 
     def input(
         self,
@@ -175,6 +180,7 @@ class CraneFmu(Fmi2Slave):
         self._declare(name, start, Fmi2Causality.input, variability, unit, description, minimum, maximum)
         if not isinstance(start, bool):
             self._checked_inputs.append(_Checked(name, unit, minimum, maximum))
+            self._checked_every_step.append(self._checked_inputs[-1])
 
     def output(self, name: str, start: float | int | bool, unit: str = "", description: str = "") -> None:
         """Declare an output with an exact initial value (so that ``fmpy validate`` accepts the FMU)."""
@@ -257,8 +263,9 @@ class CraneFmu(Fmi2Slave):
     # FMI functions
     # ----------------------------------------------------------------------------------------------------
     def exit_initialization_mode(self) -> None:
-        problem = self._first_problem(self._checked_parameters)
+        problem = self._first_problem(self._checked_parameters) or self._first_problem(self._checked_inputs)
         if problem is None:
+            self._prepare_step_checks()
             try:
                 self.initialize_model()
                 self._initialized = True
@@ -277,13 +284,11 @@ class CraneFmu(Fmi2Slave):
         if not self._initialized:
             return self._refuse("doStep called before exitInitializationMode")
         problem = self._step_size_problem(step_size)
-        if problem is None:
-            problem = self._first_problem(self._checked_inputs)
-        if problem is None:
-            problem = self._first_problem(self._checked_parameters)
+        if problem is None and not self._values_within_bounds():
+            problem = self._first_problem(self._checked_every_step)
         if problem is not None:
             return self._refuse(problem)
-        saved_outputs = [getattr(self, name) for name in self._output_names]
+        saved_outputs = self._read_outputs(self)
         saved_state = self.state_arrays()
         try:
             self.advance(current_time, step_size)
@@ -315,6 +320,29 @@ class CraneFmu(Fmi2Slave):
                 )
         return None
 
+    def _prepare_step_checks(self) -> None:
+        """Precompute what the per-step checks read, so that a step with good values costs about 1 us."""
+        names = [variable.name for variable in self._checked_every_step]
+        self._read_checked = operator.attrgetter(*names) if names else (lambda _self: ())
+        self._bounds = [
+            (max(v.minimum, -sys.float_info.max), min(v.maximum, sys.float_info.max))
+            for v in self._checked_every_step
+        ]
+        if len(names) == 1:
+            single = self._read_checked
+            self._read_checked = lambda instance: (single(instance),)
+        outputs = operator.attrgetter(*self._output_names) if self._output_names else (lambda _self: ())
+        self._read_outputs = (
+            outputs if len(self._output_names) != 1 else (lambda instance: (outputs(instance),))
+        )
+
+    def _values_within_bounds(self) -> bool:
+        """True if every input and tunable parameter is finite and in range (NaN fails every comparison)."""
+        for value, (low, high) in zip(self._read_checked(self), self._bounds, strict=True):
+            if not low <= value <= high:
+                return False
+        return True
+
     def _first_problem(self, checked: list[_Checked]) -> str | None:
         for variable in checked:
             problem = variable.problem(getattr(self, variable.name))
@@ -323,9 +351,11 @@ class CraneFmu(Fmi2Slave):
         return None
 
     def _first_non_finite_output(self) -> str | None:
-        for name in self._output_names:
-            value = getattr(self, name)
-            if isinstance(value, float) and not math.isfinite(value):
+        values = self._read_outputs(self)
+        if all(map(math.isfinite, values)):
+            return None
+        for name, value in zip(self._output_names, values, strict=True):
+            if not math.isfinite(value):
                 return f"the model computed {name} = {value}; the step is refused and the outputs are kept"
         return None
 
@@ -362,6 +392,8 @@ class CraneFmu(Fmi2Slave):
         self.load_state_arrays({key: np.array(value, copy=True) for key, value in state["arrays"].items()})
         self._initialized = bool(state["initialized"])
         self._failed_permanently = state["failed"]
+        if self._initialized:
+            self._prepare_step_checks()
 
     @staticmethod
     def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:
