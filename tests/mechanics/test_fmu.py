@@ -1,0 +1,269 @@
+"""The CraneMechanics FMU through fmpy: validity, the reference trajectory, FMU state, bad input.
+
+The FMU is built once per module from fmus/mechanics (about a second); its numba kernels load from the cache
+that the package tests leave behind, or compile in exitInitializationMode (several seconds, once).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+from fmpy.validation import validate_fmu
+from scipy.integrate import solve_ivp
+
+from crane_mechanics import BoomParameters, boom_dynamics, static_cylinder_force, static_spring_angle
+
+ROOT = Path(__file__).resolve().parents[2]
+CONTRACT_OUTPUTS = [
+    "cylinder_position",
+    "cylinder_velocity",
+    "boom_angle",
+    "boom_angular_velocity",
+    "spring_angle",
+    "spring_angular_velocity",
+]
+FMI_OK, FMI_DISCARD = 0, 2
+
+
+@pytest.fixture(scope="module")
+def mechanics_fmu(build_script, tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("mechanics-fmu")
+    return build_script.build_fmu(
+        ROOT / "fmus" / "mechanics" / "crane_mechanics_fmu.py",
+        [ROOT / "fmus" / "mechanics" / "crane_mechanics"],
+        folder,
+    )
+
+
+@pytest.fixture(scope="module")
+def unzipped(mechanics_fmu, tmp_path_factory) -> str:
+    return extract(str(mechanics_fmu), unzipdir=str(tmp_path_factory.mktemp("mechanics-unzipped")))
+
+
+class Mechanics:
+    """One instance of the FMU, stepped through fmpy's FMI 2.0 binding."""
+
+    def __init__(self, fmu: Path, unzipped: str, name: str) -> None:
+        description = read_model_description(str(fmu))
+        self.references = {v.name: v.valueReference for v in description.modelVariables}
+        self.fmu = FMU2Slave(
+            guid=description.guid,
+            unzipDirectory=unzipped,
+            modelIdentifier=description.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        self.fmu.instantiate(loggingOn=True)
+        self.fmu.setupExperiment(startTime=0.0)
+
+    def start(self, strings: dict[str, str] | None = None, **reals: float) -> None:
+        self.fmu.enterInitializationMode()
+        for name, value in reals.items():
+            self.fmu.setReal([self.references[name]], [value])
+        for name, value in (strings or {}).items():
+            self.fmu.setString([self.references[name]], [value])
+        self.fmu.exitInitializationMode()
+
+    def step(self, time: float, force: float, step_size: float = 1e-3) -> int:
+        self.fmu.setReal([self.references["cylinder_force"]], [force])
+        return self.fmu._functions["fmi2DoStep"](self.fmu.component, time, step_size, 1)
+
+    def get(self, *names: str) -> list[float]:
+        return self.fmu.getReal([self.references[name] for name in names])
+
+    def close(self) -> None:
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+@pytest.fixture
+def mechanics(mechanics_fmu, unzipped):
+    instances: list[Mechanics] = []
+
+    def make(name: str = "mechanics") -> Mechanics:
+        instances.append(Mechanics(mechanics_fmu, unzipped, name))
+        return instances[-1]
+
+    yield make
+    for instance in instances:
+        instance.close()
+
+
+def force_history(time: float, holding: float) -> float:
+    """The prescribed cylinder force [N]: a slow sine and a step, held constant for 20 ms at a time."""
+    held = 0.02 * np.floor(time / 0.02 + 1e-9)
+    return holding + 3000.0 * np.sin(2 * np.pi * 0.7 * held) + (2000.0 if held >= 0.5 else 0.0)
+
+
+def test_model_description_is_valid_and_declares_the_contract(mechanics_fmu):
+    assert validate_fmu(str(mechanics_fmu)) == []
+    description = read_model_description(str(mechanics_fmu))
+    variables = {v.name: v for v in description.modelVariables}
+    assert variables["cylinder_force"].causality == "input" and variables["cylinder_force"].unit == "N"
+    for name in CONTRACT_OUTPUTS:
+        assert variables[name].causality == "output"
+    outputs = {name for name, variable in variables.items() if variable.causality == "output"}
+    assert outputs == set(boom_dynamics.OUTPUT_NAMES)  # every computed output is declared, and only those
+    assert variables["cylinder_position"].unit == "m" and variables["boom_angle"].unit == "rad"
+    cosimulation = description.coSimulation
+    assert cosimulation.canGetAndSetFMUstate and cosimulation.canSerializeFMUstate
+    assert cosimulation.canHandleVariableCommunicationStepSize  # sub-steps adapt to any step size
+
+
+def test_outputs_after_initialisation_show_the_boom_at_rest(mechanics):
+    instance = mechanics()
+    instance.start()
+    parameters = BoomParameters()
+    position, velocity, angle, rate, spring, spring_rate = instance.get(*CONTRACT_OUTPUTS)
+    assert angle == -0.3 and rate == 0.0 and velocity == 0.0 and spring_rate == 0.0
+    assert position == pytest.approx(float(parameters.geometry.cylinder_position(-0.3)), abs=1e-15)
+    assert spring == pytest.approx(static_spring_angle(-0.3, parameters), rel=1e-12)
+
+
+@pytest.mark.parametrize("model", ["thesis", "physical"])
+def test_trajectory_matches_radau(mechanics, model):
+    """1 s under the prescribed force in 1 ms steps, against scipy Radau (rtol 1e-10): theta1 within 1e-6."""
+    parameters = BoomParameters(inertia_model=model)
+    holding = static_cylinder_force(-0.3, parameters)
+    constants = boom_dynamics.kernel_constants(parameters)
+    reference = np.array([-0.3, static_spring_angle(-0.3, parameters), 0.0, 0.0])
+    instance = mechanics()
+    instance.start(strings={"inertia_model": model})
+    errors, lever_errors = [], []
+    for segment in range(50):
+        force = force_history(0.02 * segment, holding)
+        solution = solve_ivp(
+            lambda _t, y, f=force: boom_dynamics.state_derivative(y, f, constants),
+            (0.0, 0.02),
+            reference,
+            method="Radau",
+            rtol=1e-10,
+            atol=1e-13,
+            dense_output=True,
+        )
+        for step in range(20):
+            time = 0.02 * segment + 1e-3 * step
+            assert instance.step(time, force) == FMI_OK
+            expected = solution.sol((step + 1) * 1e-3)
+            angle, position, lever_arm, torque = instance.get(
+                "boom_angle", "cylinder_position", "cylinder_lever_arm", "cylinder_torque"
+            )
+            errors.append(abs(angle - expected[0]))
+            assert position == pytest.approx(float(parameters.geometry.cylinder_position(angle)), abs=1e-15)
+            lever_errors.append(abs(torque - force * lever_arm))
+        reference = solution.y[:, -1]
+    assert max(errors) < 1e-6
+    assert max(lever_errors) < 1e-9
+
+
+def test_state_get_set_and_serialize_rerun_bit_identically(mechanics):
+    first = mechanics("first")
+    first.start()
+    holding = static_cylinder_force(-0.3, BoomParameters())
+    for k in range(200):
+        first.step(k * 1e-3, force_history(k * 1e-3, holding))
+    state = first.fmu.getFMUstate()
+    serialized = first.fmu.serializeFMUstate(state)
+
+    def run_on(instance: Mechanics) -> list[list[float]]:
+        trace = []
+        for k in range(200, 500):
+            assert instance.step(k * 1e-3, force_history(k * 1e-3, holding) + 5000.0) == FMI_OK
+            trace.append(instance.get(*CONTRACT_OUTPUTS, "kinetic_energy"))
+        return trace
+
+    original = run_on(first)
+    first.fmu.setFMUstate(state)
+    again = run_on(first)
+    second = mechanics("second")
+    second.start()
+    second.fmu.setFMUstate(second.fmu.deSerializeFMUstate(serialized))
+    restored = run_on(second)
+    first.fmu.freeFMUstate(state)
+    assert original == again == restored
+    assert original[0] != original[-1]
+
+
+def test_nan_or_infinite_force_refuses_the_step_and_keeps_the_outputs(mechanics, capfd):
+    instance = mechanics()
+    instance.start()
+    assert instance.step(0.0, 23_000.0) == FMI_OK
+    before = instance.get(*CONTRACT_OUTPUTS)
+    capfd.readouterr()
+    for bad in (float("nan"), float("inf"), -float("inf")):
+        assert instance.step(1e-3, bad) == FMI_DISCARD
+        assert "cylinder_force" in capfd.readouterr().out
+        assert instance.get(*CONTRACT_OUTPUTS) == before
+    assert instance.step(1e-3, 23_000.0) == FMI_OK
+
+
+@pytest.mark.parametrize(
+    ("reals", "strings", "named"),
+    [
+        ({"link1_mass": -1.0}, {}, "link1_mass = -1.0 is outside its allowed range"),
+        ({"link2_inertia": -5.0}, {}, "link2_inertia = -5.0 is outside its allowed range"),
+        ({"spring_stiffness": -3e7}, {}, "spring_stiffness = -30000000.0 is outside its allowed range"),
+        ({"cylinder_min_length": 0.3}, {}, "cylinder_min_length = 0.3 m: no triangle ABC exists"),
+        ({"initial_boom_angle": 0.8}, {}, "initial_boom_angle = 0.8 rad is outside the stroke"),
+        ({}, {"inertia_model": "rigid"}, "inertia_model = 'rigid' is not allowed"),
+    ],
+)
+def test_non_physical_parameters_fail_with_the_name_and_range(mechanics, capfd, reals, strings, named):
+    instance = mechanics()
+    instance.start(strings=strings, **reals)
+    assert named in capfd.readouterr().out
+    assert instance.step(0.0, 23_000.0) == FMI_DISCARD
+
+
+BUNDLE_RUN = """
+import os, sys
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+fmu, folder = sys.argv[1], sys.argv[2]
+description = read_model_description(fmu)
+references = {v.name: v.valueReference for v in description.modelVariables}
+unpacked = os.path.join(folder, "modelDescription.xml")
+if not (os.path.exists(unpacked) and read_model_description(unpacked).guid == description.guid):
+    extract(fmu, unzipdir=folder)  # only for a new build: rewriting the sources would void numba's cache
+slave = FMU2Slave(guid=description.guid, unzipDirectory=folder,
+                  modelIdentifier=description.coSimulation.modelIdentifier, instanceName="bundle")
+slave.instantiate()
+slave.setupExperiment(startTime=0.0)
+slave.enterInitializationMode()
+slave.exitInitializationMode()
+for k in range(100):
+    slave.setReal([references["cylinder_force"]], [24000.0])
+    slave.doStep(k * 1e-3, 1e-3)
+import crane_mechanics
+print(crane_mechanics.__file__)
+print(repr(slave.getReal([references["boom_angle"]])[0]))
+slave.terminate()
+slave.freeInstance()
+sys.stdout.flush()
+os._exit(0)
+"""
+
+
+def test_the_bundled_package_runs_on_its_own(mechanics_fmu, mechanics):
+    """In a fresh process the FMU imports its own resources/crane_mechanics (with the geometry module) and
+    computes the same bits as the package in this process."""
+    folder = ROOT / "build" / "test-cache" / "mechanics-bundle"  # fixed: numba's cache stays warm
+    result = subprocess.run(
+        [sys.executable, "-c", BUNDLE_RUN, str(mechanics_fmu), str(folder)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=True,
+    )
+    module_file, angle = result.stdout.split()[-2:]
+    assert Path(module_file).parent == folder / "resources" / "crane_mechanics"
+    instance = mechanics()
+    instance.start()
+    for k in range(100):
+        instance.step(k * 1e-3, 24000.0)
+    assert float(angle) == instance.get("boom_angle")[0]
