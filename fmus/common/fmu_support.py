@@ -139,6 +139,9 @@ class CraneFmu(Fmi2Slave):
         self._output_names: list[str] = []
         self._initialized = False
         self._failed_permanently: str | None = None
+        self._pending_problem: str | None = None  # refused set call: reported by the next doStep
+        self._settable: dict[str, dict[int, str]] = {"Real": {}, "Integer": {}, "Boolean": {}}
+        self._readable: dict[str, dict[int, operator.attrgetter]] = {"Real": {}, "Integer": {}, "Boolean": {}}
         self._units: set[str] = set()
 
     # ----------------------------------------------------------------------------------------------------
@@ -220,6 +223,11 @@ class CraneFmu(Fmi2Slave):
         else:
             raise TypeError(f"{name}: start value of unsupported type {type(start).__name__}")
         self.register_variable(variable)
+        type_name = type(variable).__name__.replace("_Attributed", "")
+        if type_name in self._readable:
+            self._readable[type_name][variable.value_reference] = operator.attrgetter(name)
+            if causality in (Fmi2Causality.input, Fmi2Causality.parameter):
+                self._settable[type_name][variable.value_reference] = name
 
     def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
         """pythonfmu's model description plus the UnitDefinitions our units need, without a build timestamp.
@@ -281,6 +289,9 @@ class CraneFmu(Fmi2Slave):
         if self._failed_permanently is not None:
             self.log(f"cannot step: {self._failed_permanently}", Fmi2Status.error)
             return False
+        if self._pending_problem is not None:
+            problem, self._pending_problem = self._pending_problem, None
+            return self._refuse(problem)
         if not self._initialized:
             return self._refuse("doStep called before exitInitializationMode")
         problem = self._step_size_problem(step_size)
@@ -358,6 +369,51 @@ class CraneFmu(Fmi2Slave):
             if not math.isfinite(value):
                 return f"the model computed {name} = {value}; the step is refused and the outputs are kept"
         return None
+
+    # ----------------------------------------------------------------------------------------------------
+    # Getting and setting values: one dictionary lookup a value instead of pythonfmu's type checks and
+    # closures (a fifth of the cost). A set of an output, a local or an unknown value reference is ignored
+    # and refuses the next step with a message: pythonfmu would turn an exception here into fmi2Fatal.
+    # ----------------------------------------------------------------------------------------------------
+    def _get(self, type_name: str, vrs: list[int]) -> list:
+        readers = self._readable[type_name]
+        try:
+            return [readers[vr](self) for vr in vrs]
+        except KeyError:
+            unknown = [vr for vr in vrs if vr not in readers]
+            raise TypeError(f"value references {unknown} are not {type_name} variables") from None
+
+    def _set(self, type_name: str, vrs: list[int], values: list) -> None:
+        names = self._settable[type_name]
+        for vr, value in zip(vrs, values, strict=True):
+            name = names.get(vr)
+            if name is None:
+                variable = self.vars.get(vr)
+                what = (
+                    f"{variable.name} is not a {type_name} input or parameter" if variable else f"no vr {vr}"
+                )
+                self._pending_problem = f"refused to set value reference {vr}: {what}"
+                self.log(self._pending_problem, Fmi2Status.error)
+                continue
+            setattr(self, name, value)
+
+    def get_real(self, vrs: list[int]) -> list[float]:
+        return self._get("Real", vrs)
+
+    def get_integer(self, vrs: list[int]) -> list[int]:
+        return self._get("Integer", vrs)
+
+    def get_boolean(self, vrs: list[int]) -> list[bool]:
+        return [bool(value) for value in self._get("Boolean", vrs)]
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        self._set("Real", vrs, values)
+
+    def set_integer(self, vrs: list[int], values: list[int]) -> None:
+        self._set("Integer", vrs, values)
+
+    def set_boolean(self, vrs: list[int], values: list[bool]) -> None:
+        self._set("Boolean", vrs, [bool(value) for value in values])
 
     # ----------------------------------------------------------------------------------------------------
     # FMU state

@@ -134,3 +134,16 @@ def test_a_state_from_another_model_is_refused(probe, capfd):
         in capfd.readouterr().out
     )
     assert instance.step(0.0, u=0.1) == FMI_DISCARD
+
+
+def test_setting_an_output_is_ignored_and_refuses_the_next_step(probe, capfd):
+    instance = probe()
+    instance.start()
+    assert instance.step(0.0, u=1.0) == FMI_OK
+    good = instance.get("y")[0]
+    instance.set(y=123.0)
+    assert "refused to set value reference" in capfd.readouterr().out
+    assert instance.get("y")[0] == good
+    assert instance.step(1e-3, u=1.0) == FMI_DISCARD
+    assert "y is not a Real input or parameter" in capfd.readouterr().out
+    assert instance.step(1e-3, u=1.0) == FMI_OK  # the refusal concerned one step only
