@@ -1,0 +1,240 @@
+"""Which controller is active: the switching logic of thesis Tables 9.1, 9.2 and 11.1.
+
+Modes (the FMU output ``mode``), numbered as the intervals of Table 11.1:
+
+====  ====================  =====================================================  ======  =====
+mode  name                  controller and reference                               POCVs   VFF/HPPF
+====  ====================  =====================================================  ======  =====
+0     OPEN_LOOP             chapter 5 motor speed steps (no feedback)              open    off
+1     POSITION              position controller on the trajectory (interval 1)     open    on
+2     HOLDING               "internal model control": motor speed 0 (interval 2)   closed  off
+3     PRESSURE              pressure controller, p_PA -> p_A (interval 3)          closed  off
+4     REOPENING             position + FFF/PFF, reference p_A,con (interval 4)     open    HPPF
+5     POSITION_AFTER_HOLD   position controller again (interval 5)                 open    on
+9     SAFE                  a sensor left its physical range: hold, speed 0        closed  off
+====  ====================  =====================================================  ======  =====
+
+State switching (Tables 9.2 and 11.1). AHI is the Active Holding Input (``active_holding``): AHI = 0 asks for
+passive holding, AHI = 1 for active (position) control. Read as a state machine, whose table conditions are
+the conditions to *enter* a mode:
+
+* POSITION (1 or 5) -> HOLDING when AHI = 0 and |theta1_ref - theta1| < 0.002 rad; p_A is stored as p_A,con.
+* HOLDING -> PRESSURE when AHI = 1 and |p_A - p_PA| > 2 bar.
+* HOLDING -> REOPENING (FFF/PFF selected) or POSITION_AFTER_HOLD when AHI = 1 and |p_A - p_PA| <= 2 bar.
+* PRESSURE -> REOPENING or POSITION_AFTER_HOLD when |p_A - p_PA| <= 2 bar.
+* PRESSURE -> HOLDING when AHI = 0 again (the operator cancels the move).
+* REOPENING -> POSITION_AFTER_HOLD when p_A is back within 2 bar of p_A,con at least the minimum reopening
+  time after the POCVs opened, or at the latest after the maximum reopening time. (The thesis gives no end
+  condition for interval 4; these two durations are parameters.)
+
+HOLDING lasts while AHI = 0: the boom is held by the closed POCVs, so the angle error is not checked again.
+Chapter 13's options act in REOPENING: the POCVs open ``opening_delay`` after the mode starts (a delayed
+opening; the motor may get a head start meanwhile, see ``supervisor.py``).
+
+Time switching (Table 9.1): POSITION for t < t1, HOLDING for t1 <= t < t2, PRESSURE for t2 <= t < t3, then
+REOPENING (if FFF/PFF is selected) and POSITION_AFTER_HOLD for t >= t3.
+
+SAFE is entered from any mode when a sensor is out of its physical range and is kept until the FMU is reset.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+
+from .rig_constants import PASCAL_PER_BAR
+
+
+class Mode(IntEnum):
+    """The active controller (FMU output ``mode``)."""
+
+    OPEN_LOOP = 0
+    POSITION = 1
+    HOLDING = 2
+    PRESSURE = 3
+    REOPENING = 4
+    POSITION_AFTER_HOLD = 5
+    SAFE = 9
+
+
+class Reason(IntEnum):
+    """Why the last mode change happened (FMU output ``mode_change_reason``)."""
+
+    START = 0
+    HOLD_REQUESTED_ON_TARGET = 1  # AHI = 0 and |theta1 error| < 0.002 rad (Table 9.2)
+    MOVE_REQUESTED_PRESSURE_LOW = 2  # AHI = 1 and |p_A - p_PA| > 2 bar (Table 9.2)
+    MOVE_REQUESTED_PRESSURE_MATCHED = 3  # AHI = 1 and |p_A - p_PA| <= 2 bar
+    PRESSURE_MATCHED = 4  # the pressure controller brought p_PA within 2 bar of p_A
+    HOLD_REQUESTED_AGAIN = 5  # AHI = 0 during the pressure build-up
+    REOPENING_DONE = 6  # p_A recovered (or the maximum reopening time passed)
+    TIME_T1 = 7  # Table 9.1
+    TIME_T2 = 8
+    TIME_T3 = 9
+    SENSOR_OUT_OF_RANGE = 10  # 10 + the index of the sensor in SENSOR_NAMES
+
+
+SENSOR_NAMES = (
+    "boom_angle",
+    "pressure_A",
+    "pressure_B",
+    "pressure_pump_A",
+    "pressure_accumulator",
+    "motor_speed",
+)
+"""Measurements checked against their physical ranges; reason 10 + index names the one out of range."""
+
+ANGLE_TOLERANCE = 0.002
+"""|theta1_ref - theta1| [rad] below which passive holding may start (Table 9.2)."""
+
+PRESSURE_TOLERANCE = 2.0 * PASCAL_PER_BAR
+"""|p_A - p_PA| [Pa] up to which the POCVs may reopen (Table 9.2, section 9.1)."""
+
+
+@dataclass(frozen=True)
+class SwitchingSettings:
+    """Parameters of the mode logic. Times in s, measured from the start of the simulation."""
+
+    time_based: bool = False  # Table 9.1 instead of Tables 9.2/11.1
+    reopening_feedforward: bool = False  # interval 4 exists (FFF or PFF selected)
+    t1: float = 14.0
+    t2: float = 17.0
+    t3: float = 20.0
+    opening_delay: float = 0.0  # chapter 13: POCVs open this long after REOPENING starts
+    reopening_min_duration: float = 0.1
+    reopening_max_duration: float = 1.0
+    open_loop: bool = False  # chapter 5 steps: OPEN_LOOP throughout
+    angle_tolerance: float = ANGLE_TOLERANCE
+    pressure_tolerance: float = PRESSURE_TOLERANCE
+
+
+TIME_TOLERANCE = 1e-9
+"""[s] Time comparisons allow this much rounding (sample times are k * T, not exact binary fractions)."""
+
+# Plain ints for the per-sample code (comparing IntEnum members costs several times more).
+_OPEN_LOOP, _POSITION, _HOLDING, _PRESSURE, _REOPENING, _AFTER_HOLD, _SAFE = (int(m) for m in Mode)
+
+
+class ModeLogic:
+    """``update(...) -> mode`` once per sample; holds the mode, its start time, the reason and p_A,con.
+
+    ``mode`` and ``reason`` are plain ints (values of :class:`Mode` and :class:`Reason`; a sensor fault gives
+    reason 10 + sensor index).
+    """
+
+    __slots__ = (
+        "_after_hold",
+        "_opening_delay",
+        "_time_based",
+        "closing_pressure",
+        "mode",
+        "mode_start_time",
+        "reason",
+        "settings",
+    )
+
+    def __init__(self, settings: SwitchingSettings = SwitchingSettings()) -> None:
+        self.settings = settings
+        self.mode = _OPEN_LOOP if settings.open_loop else _POSITION
+        self.reason = int(Reason.START)
+        self.mode_start_time = 0.0
+        self.closing_pressure = 0.0  # p_A,con [Pa], stored when the POCVs close (section 11.3.1)
+        self._after_hold = _REOPENING if settings.reopening_feedforward else _AFTER_HOLD
+        self._opening_delay = settings.opening_delay
+        self._time_based = settings.time_based
+
+    def valves_open(self, time: float) -> bool:
+        """POCV command for the present mode (Table 11.1), with the chapter 13 delayed opening."""
+        mode = self.mode
+        if mode == _REOPENING:
+            return time - self.mode_start_time + TIME_TOLERANCE >= self._opening_delay
+        return mode == _POSITION or mode == _AFTER_HOLD or mode == _OPEN_LOOP
+
+    def time_since_opening(self, time: float) -> float:
+        """Time [s] since the POCVs opened in REOPENING (negative before they open)."""
+        return time - self.mode_start_time - self._opening_delay + TIME_TOLERANCE
+
+    def _switch(self, mode: int, reason: int, time: float) -> None:
+        self.mode = mode
+        self.reason = int(reason)
+        self.mode_start_time = time
+
+    def update(
+        self,
+        time: float,
+        active_holding: bool,
+        angle_error: float,
+        chamber_pressure: float,
+        pump_pressure: float,
+        sensor_fault: int = -1,
+    ) -> int:
+        """Advance the logic for this sample and return the mode (an int value of :class:`Mode`).
+
+        ``time`` [s]; ``active_holding`` the AHI; ``angle_error`` theta1_ref - theta1 [rad];
+        ``chamber_pressure`` p_A and ``pump_pressure`` p_PA [Pa]; ``sensor_fault`` the index into
+        SENSOR_NAMES of a measurement out of range (-1: none).
+        """
+        mode = self.mode
+        if mode == _SAFE:
+            return mode
+        if sensor_fault >= 0:
+            self._switch(_SAFE, Reason.SENSOR_OUT_OF_RANGE + sensor_fault, time)
+            return _SAFE
+        if mode == _OPEN_LOOP:
+            return mode
+        settings = self.settings
+        if mode == _REOPENING:
+            since_opening = self.time_since_opening(time)
+            recovered = abs(self.closing_pressure - chamber_pressure) <= settings.pressure_tolerance
+            if (since_opening >= settings.reopening_min_duration and recovered) or (
+                since_opening >= settings.reopening_max_duration
+            ):
+                self._switch(_AFTER_HOLD, Reason.REOPENING_DONE, time)
+            return self.mode
+        if self._time_based:
+            return self._time_switching(time, chamber_pressure)
+        if mode == _POSITION or mode == _AFTER_HOLD:
+            if not active_holding and abs(angle_error) < settings.angle_tolerance:
+                self.closing_pressure = chamber_pressure
+                self._switch(_HOLDING, Reason.HOLD_REQUESTED_ON_TARGET, time)
+        elif mode == _HOLDING:
+            if active_holding:
+                if abs(chamber_pressure - pump_pressure) <= settings.pressure_tolerance:
+                    self._switch(self._after_hold, Reason.MOVE_REQUESTED_PRESSURE_MATCHED, time)
+                else:
+                    self._switch(_PRESSURE, Reason.MOVE_REQUESTED_PRESSURE_LOW, time)
+        elif mode == _PRESSURE:
+            if not active_holding:
+                self._switch(_HOLDING, Reason.HOLD_REQUESTED_AGAIN, time)
+            elif abs(chamber_pressure - pump_pressure) <= settings.pressure_tolerance:
+                self._switch(self._after_hold, Reason.PRESSURE_MATCHED, time)
+        return self.mode
+
+    def _time_switching(self, time: float, chamber_pressure: float) -> int:
+        """Table 9.1: the interval follows from the time alone."""
+        settings = self.settings
+        mode = self.mode
+        rounded_up = time + TIME_TOLERANCE
+        if rounded_up < settings.t1:
+            target, reason = _POSITION, Reason.START
+        elif rounded_up < settings.t2:
+            target, reason = _HOLDING, Reason.TIME_T1
+        elif rounded_up < settings.t3:
+            target, reason = _PRESSURE, Reason.TIME_T2
+        else:
+            target, reason = self._after_hold, Reason.TIME_T3
+        if target != mode and not (rounded_up >= settings.t3 and mode == _AFTER_HOLD):
+            if target == _HOLDING:
+                self.closing_pressure = chamber_pressure
+            self._switch(target, reason, time)
+        return self.mode
+
+    def memory(self) -> tuple[float, float, float, float]:
+        """(mode, reason, mode start time, p_A,con) as floats, for the FMU state."""
+        return float(self.mode), float(self.reason), self.mode_start_time, self.closing_pressure
+
+    def load_memory(self, values) -> None:
+        """Restore :meth:`memory`."""
+        self.mode = int(values[0])
+        self.reason = int(values[1])
+        self.mode_start_time = float(values[2])
+        self.closing_pressure = float(values[3])

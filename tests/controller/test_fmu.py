@@ -1,0 +1,253 @@
+"""The CraneController FMU through fmpy: validity, the package's numbers, FMU state, bad input.
+
+The FMU is built once per module from fmus/controller (about a second).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+from fmpy.validation import validate_fmu
+
+from crane_controller.supervisor import ControllerSettings, Measurements, Supervisor
+
+ROOT = Path(__file__).resolve().parents[2]
+INPUTS = ["boom_angle", "pressure_A", "pressure_B", "pressure_pump_A", "pressure_accumulator", "motor_speed"]
+REAL_OUTPUTS = [
+    "motor_speed_reference",
+    "boom_angle_reference",
+    "cylinder_position_reference",
+    "pressure_reference",
+    "closing_pressure",
+    "speed_from_position_controller",
+    "speed_from_velocity_feedforward",
+    "speed_from_pressure_feedback",
+    "speed_from_pressure_controller",
+    "speed_from_flow_feedforward",
+]
+
+
+@pytest.fixture(scope="module")
+def controller_fmu(build_script, tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("controller-fmu")
+    return build_script.build_fmu(
+        ROOT / "fmus" / "controller" / "crane_controller_fmu.py",
+        [ROOT / "fmus" / "controller" / "crane_controller"],
+        folder,
+    )
+
+
+@pytest.fixture(scope="module")
+def unzipped(controller_fmu, tmp_path_factory) -> str:
+    return extract(str(controller_fmu), unzipdir=str(tmp_path_factory.mktemp("controller-unzipped")))
+
+
+class Controller:
+    """One instance of the FMU, stepped through fmpy's FMI 2.0 binding."""
+
+    def __init__(self, fmu: Path, unzipped: str, name: str) -> None:
+        description = read_model_description(str(fmu))
+        self.variables = {v.name: v for v in description.modelVariables}
+        self.references = {v.name: v.valueReference for v in description.modelVariables}
+        self.fmu = FMU2Slave(
+            guid=description.guid,
+            unzipDirectory=unzipped,
+            modelIdentifier=description.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        self.fmu.instantiate(loggingOn=True)
+        self.fmu.setupExperiment(startTime=0.0)
+
+    def start(self, **parameters) -> None:
+        self.fmu.enterInitializationMode()
+        for name, value in parameters.items():
+            kind = self.variables[name].type
+            setter = {
+                "Real": self.fmu.setReal,
+                "Integer": self.fmu.setInteger,
+                "Boolean": self.fmu.setBoolean,
+            }
+            if kind == "String":
+                self.fmu.setString([self.references[name]], [value])
+            else:
+                setter[kind]([self.references[name]], [value])
+        self.fmu.exitInitializationMode()
+
+    def step(self, time: float, measurements: Measurements, step_size: float = 1e-3) -> int:
+        self.fmu.setReal([self.references[name] for name in INPUTS], list(measurements[:6]))
+        self.fmu.setBoolean([self.references["active_holding"]], [measurements.active_holding])
+        return self.fmu._functions["fmi2DoStep"](self.fmu.component, time, step_size, 1)
+
+    def outputs(self) -> tuple:
+        reals = tuple(self.fmu.getReal([self.references[name] for name in REAL_OUTPUTS]))
+        integers = tuple(
+            self.fmu.getInteger([self.references["mode"], self.references["mode_change_reason"]])
+        )
+        booleans = tuple(self.fmu.getBoolean([self.references["pocv_open"]]))
+        return reals + integers + booleans
+
+    def close(self) -> None:
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+@pytest.fixture
+def controller(controller_fmu, unzipped):
+    instances = []
+
+    def make(name: str = "controller") -> Controller:
+        instances.append(Controller(controller_fmu, unzipped, name))
+        return instances[-1]
+
+    yield make
+    for instance in instances:
+        instance.close()
+
+
+def scripted(k: int) -> Measurements:
+    """A boom that lags its reference a little, with a pressure wobble (deterministic)."""
+    return Measurements(
+        -0.3 + 0.002 * math.sin(0.01 * k), 75e5 + 2e5 * math.sin(0.05 * k), 3e5, 75e5, 3e5, 0.0, True
+    )
+
+
+def test_model_description(controller_fmu):
+    assert validate_fmu(str(controller_fmu)) == []
+    description = read_model_description(str(controller_fmu))
+    variables = {v.name: v for v in description.modelVariables}
+    for name in INPUTS:
+        assert (variables[name].causality, variables[name].type) == ("input", "Real")
+    assert (variables["active_holding"].causality, variables["active_holding"].type) == ("input", "Boolean")
+    contract_outputs = {
+        "motor_speed_reference": "Real",
+        "pocv_open": "Boolean",
+        "boom_angle_reference": "Real",
+        "cylinder_position_reference": "Real",
+        "mode": "Integer",
+    }
+    for name, kind in contract_outputs.items():
+        assert (variables[name].causality, variables[name].type) == ("output", kind)
+    assert variables["motor_speed_reference"].unit == "rad/s"
+    assert float(variables["speed_limit"].max) == pytest.approx(3000 * 2 * math.pi / 60, rel=1e-15)
+    cosimulation = description.coSimulation
+    assert cosimulation.canGetAndSetFMUstate and cosimulation.canSerializeFMUstate
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        {},
+        {
+            "position_controller": 3,
+            "discretisation": 1,
+            "reference_pressure_feedback": True,
+            "compressibility_feedforward": True,
+        },
+    ],
+    ids=["defaults", "options"],
+)
+def test_fmu_gives_the_packages_numbers_bit_for_bit(controller, options):
+    instance = controller()
+    instance.start(**options)
+    supervisor = Supervisor(ControllerSettings(**options))
+    for k in range(1500):
+        assert instance.step(k * 1e-3, scripted(k)) == 0
+        commands = supervisor.step(scripted(k))
+        reals = instance.outputs()
+        assert reals[0] == commands.motor_speed_reference
+        assert reals[1] == commands.boom_angle_reference
+        assert reals[3] == commands.pressure_reference
+        assert reals[5] == commands.position_feedback
+        assert reals[-3] == commands.mode
+
+
+def test_state_get_set_and_serialize_rerun_bit_identical(controller):
+    first = controller("first")
+    first.start(position_controller=1, reopening_feedforward=1)
+    for k in range(1200):
+        first.step(k * 1e-3, scripted(k))
+    state = first.fmu.getFMUstate()
+    serialized = first.fmu.serializeFMUstate(state)
+    reference = []
+    for k in range(1200, 2200):
+        first.step(k * 1e-3, scripted(k))
+        reference.append(first.outputs())
+    first.fmu.setFMUstate(state)
+    again = []
+    for k in range(1200, 2200):
+        first.step(k * 1e-3, scripted(k))
+        again.append(first.outputs())
+    assert again == reference
+    first.fmu.freeFMUstate(state)
+
+    second = controller("second")
+    second.start(position_controller=1, reopening_feedforward=1)
+    second.fmu.setFMUstate(second.fmu.deSerializeFMUstate(serialized))
+    restored = []
+    for k in range(1200, 2200):
+        second.step(k * 1e-3, scripted(k))
+        restored.append(second.outputs())
+    assert restored == reference
+
+
+def test_whole_multiples_of_the_sample_time(controller, capfd):
+    single, multiple = controller("single"), controller("multiple")
+    single.start()
+    multiple.start()
+    measurements = scripted(0)
+    for k in range(5):
+        single.step(k * 1e-3, measurements)
+    assert multiple.step(0.0, measurements, 5e-3) == 0
+    assert multiple.outputs() == single.outputs()
+    assert multiple.step(5e-3, measurements, 1.5e-3) == 2  # fmi2Discard, with a message
+    assert "not a whole multiple of the sample time" in capfd.readouterr().out
+
+
+def test_nan_measurement_is_refused(controller, capfd):
+    instance = controller()
+    instance.start()
+    assert instance.step(0.0, scripted(0)) == 0
+    before = instance.outputs()
+    bad = scripted(1)._replace(pressure_a=math.nan)
+    assert instance.step(1e-3, bad) == 2
+    assert "pressure_A = nan is not a finite number" in capfd.readouterr().out
+    assert instance.outputs() == before
+
+
+def test_sensor_out_of_range_gives_safe_mode(controller, capfd):
+    instance = controller()
+    instance.start()
+    instance.step(0.0, scripted(0))
+    assert instance.step(1e-3, scripted(1)._replace(pressure_pump_a=300e5)) == 0
+    outputs = instance.outputs()
+    assert outputs[0] == 0.0  # motor speed reference
+    assert outputs[-3:] == (9, 13, False)  # SAFE, reason 10 + index of pressure_pump_A, POCVs closed
+    assert "pressure_pump_A = 30000000.0 is outside its physical range; SAFE mode" in capfd.readouterr().out
+
+
+def test_unknown_variant_is_refused(controller, capfd):
+    instance = controller()
+    instance.start(position_controller=7)
+    assert "position_controller = 7 is outside its allowed range [0.0, 4.0]" in capfd.readouterr().out
+    assert instance.step(0.0, scripted(0)) == 2
+
+
+def test_missing_trajectory_file_is_refused(controller, capfd, tmp_path):
+    instance = controller()
+    missing = str(tmp_path / "absent.csv")
+    instance.start(trajectory=2, trajectory_file=missing)
+    assert f"trajectory file {missing!r} does not exist" in capfd.readouterr().out
+    assert instance.step(0.0, scripted(0)) == 2
+
+
+def test_malformed_trajectory_file_names_file_and_line(controller, capfd, tmp_path):
+    path = tmp_path / "bad.csv"
+    path.write_text("time,theta1\n0,-0.3\n1,-0.2\n2,oops\n", encoding="utf-8")
+    instance = controller()
+    instance.start(trajectory=2, trajectory_file=str(path))
+    assert f"trajectory file {str(path)!r}, line 4: expected numbers" in capfd.readouterr().out
+    assert instance.step(0.0, scripted(0)) == 2
