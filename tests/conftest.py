@@ -43,6 +43,22 @@ def example_fmus(build_script: ModuleType, tmp_path_factory: pytest.TempPathFact
     return {"plant": plant, "controller": controller, "ssp": ssp, "folder": folder}
 
 
+@pytest.fixture(scope="session")
+def crane_fmu(build_script: ModuleType, tmp_path_factory: pytest.TempPathFactory):
+    """``crane_fmu("mechanics")``: that crane FMU, built from fmus/ by build.py once per session."""
+    built: dict[str, Path] = {}
+
+    def get(name: str) -> Path:
+        if name not in built:
+            script, project_files = build_script.crane_fmu_sources()[name]
+            built[name] = build_script.build_fmu(
+                script, project_files, tmp_path_factory.mktemp(f"{name}-fmu")
+            )
+        return built[name]
+
+    return get
+
+
 _exit_status: list[int] = []
 
 

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 from crane_controller.supervisor import ControllerSettings, Measurements, Supervisor
+from tests.fmi_host import FmuInstance
 
 ROOT = Path(__file__).resolve().parents[2]
 INPUTS = ["boom_angle", "pressure_A", "pressure_B", "pressure_pump_A", "pressure_accumulator", "motor_speed"]
@@ -32,13 +32,8 @@ REAL_OUTPUTS = [
 
 
 @pytest.fixture(scope="module")
-def controller_fmu(build_script, tmp_path_factory) -> Path:
-    folder = tmp_path_factory.mktemp("controller-fmu")
-    return build_script.build_fmu(
-        ROOT / "fmus" / "controller" / "crane_controller_fmu.py",
-        [ROOT / "fmus" / "controller" / "crane_controller"],
-        folder,
-    )
+def controller_fmu(crane_fmu) -> Path:
+    return crane_fmu("controller")
 
 
 @pytest.fixture(scope="module")
@@ -46,53 +41,15 @@ def unzipped(controller_fmu, tmp_path_factory) -> str:
     return extract(str(controller_fmu), unzipdir=str(tmp_path_factory.mktemp("controller-unzipped")))
 
 
-class Controller:
-    """One instance of the FMU, stepped through fmpy's FMI 2.0 binding."""
-
-    def __init__(self, fmu: Path, unzipped: str, name: str) -> None:
-        description = read_model_description(str(fmu))
-        self.variables = {v.name: v for v in description.modelVariables}
-        self.references = {v.name: v.valueReference for v in description.modelVariables}
-        self.fmu = FMU2Slave(
-            guid=description.guid,
-            unzipDirectory=unzipped,
-            modelIdentifier=description.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
-        self.fmu.instantiate(loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
-
-    def start(self, **parameters) -> None:
-        self.fmu.enterInitializationMode()
-        for name, value in parameters.items():
-            kind = self.variables[name].type
-            setter = {
-                "Real": self.fmu.setReal,
-                "Integer": self.fmu.setInteger,
-                "Boolean": self.fmu.setBoolean,
-            }
-            if kind == "String":
-                self.fmu.setString([self.references[name]], [value])
-            else:
-                setter[kind]([self.references[name]], [value])
-        self.fmu.exitInitializationMode()
+class Controller(FmuInstance):
+    """One instance of the FMU; steps take a Measurements tuple, outputs() returns every command."""
 
     def step(self, time: float, measurements: Measurements, step_size: float = 1e-3) -> int:
-        self.fmu.setReal([self.references[name] for name in INPUTS], list(measurements[:6]))
-        self.fmu.setBoolean([self.references["active_holding"]], [measurements.active_holding])
-        return self.fmu._functions["fmi2DoStep"](self.fmu.component, time, step_size, 1)
+        inputs = dict(zip(INPUTS, measurements[:6], strict=True))
+        return super().step(time, step_size, active_holding=measurements.active_holding, **inputs)
 
     def outputs(self) -> tuple:
-        reals = tuple(self.fmu.getReal([self.references[name] for name in REAL_OUTPUTS]))
-        integers = tuple(
-            self.fmu.getInteger([self.references["mode"], self.references["mode_change_reason"]])
-        )
-        booleans = tuple(self.fmu.getBoolean([self.references["pocv_open"]]))
-        return reals + integers + booleans
-
-    def close(self) -> None:
-        self.fmu.terminate()
-        self.fmu.freeInstance()
+        return tuple(self.get(*REAL_OUTPUTS, "mode", "mode_change_reason", "pocv_open"))
 
 
 @pytest.fixture
@@ -100,7 +57,7 @@ def controller(controller_fmu, unzipped):
     instances = []
 
     def make(name: str = "controller") -> Controller:
-        instances.append(Controller(controller_fmu, unzipped, name))
+        instances.append(Controller(controller_fmu, name, unzipped))
         return instances[-1]
 
     yield make

@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
 from crane_mechanics import BoomParameters, boom_dynamics, static_cylinder_force, static_spring_angle
+from tests.fmi_host import FmuInstance
 
 ROOT = Path(__file__).resolve().parents[2]
 CONTRACT_OUTPUTS = [
@@ -32,13 +32,8 @@ FMI_OK, FMI_DISCARD = 0, 2
 
 
 @pytest.fixture(scope="module")
-def mechanics_fmu(build_script, tmp_path_factory) -> Path:
-    folder = tmp_path_factory.mktemp("mechanics-fmu")
-    return build_script.build_fmu(
-        ROOT / "fmus" / "mechanics" / "crane_mechanics_fmu.py",
-        [ROOT / "fmus" / "mechanics" / "crane_mechanics"],
-        folder,
-    )
+def mechanics_fmu(crane_fmu) -> Path:
+    return crane_fmu("mechanics")
 
 
 @pytest.fixture(scope="module")
@@ -46,39 +41,14 @@ def unzipped(mechanics_fmu, tmp_path_factory) -> str:
     return extract(str(mechanics_fmu), unzipdir=str(tmp_path_factory.mktemp("mechanics-unzipped")))
 
 
-class Mechanics:
-    """One instance of the FMU, stepped through fmpy's FMI 2.0 binding."""
-
-    def __init__(self, fmu: Path, unzipped: str, name: str) -> None:
-        description = read_model_description(str(fmu))
-        self.references = {v.name: v.valueReference for v in description.modelVariables}
-        self.fmu = FMU2Slave(
-            guid=description.guid,
-            unzipDirectory=unzipped,
-            modelIdentifier=description.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
-        self.fmu.instantiate(loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
+class Mechanics(FmuInstance):
+    """One instance of the FMU; steps take the cylinder force."""
 
     def start(self, strings: dict[str, str] | None = None, **reals: float) -> None:
-        self.fmu.enterInitializationMode()
-        for name, value in reals.items():
-            self.fmu.setReal([self.references[name]], [value])
-        for name, value in (strings or {}).items():
-            self.fmu.setString([self.references[name]], [value])
-        self.fmu.exitInitializationMode()
+        super().start(**reals, **(strings or {}))
 
     def step(self, time: float, force: float, step_size: float = 1e-3) -> int:
-        self.fmu.setReal([self.references["cylinder_force"]], [force])
-        return self.fmu._functions["fmi2DoStep"](self.fmu.component, time, step_size, 1)
-
-    def get(self, *names: str) -> list[float]:
-        return self.fmu.getReal([self.references[name] for name in names])
-
-    def close(self) -> None:
-        self.fmu.terminate()
-        self.fmu.freeInstance()
+        return super().step(time, step_size, cylinder_force=force)
 
 
 @pytest.fixture
@@ -86,7 +56,7 @@ def mechanics(mechanics_fmu, unzipped):
     instances: list[Mechanics] = []
 
     def make(name: str = "mechanics") -> Mechanics:
-        instances.append(Mechanics(mechanics_fmu, unzipped, name))
+        instances.append(Mechanics(mechanics_fmu, name, unzipped))
         return instances[-1]
 
     yield make
