@@ -139,7 +139,8 @@ class CraneFmu(Fmi2Slave):
         self._output_names: list[str] = []
         self._initialized = False
         self._failed_permanently: str | None = None
-        self._pending_problem: str | None = None  # refused set call: reported by the next doStep
+        self._pending_problem: str | None = None
+        self._in_initialization_mode = False  # refused set call: reported by the next doStep
         self._settable: dict[str, dict[int, str]] = {"Real": {}, "Integer": {}, "Boolean": {}}
         self._readable: dict[str, dict[int, operator.attrgetter]] = {"Real": {}, "Integer": {}, "Boolean": {}}
         self._units: set[str] = set()
@@ -253,6 +254,12 @@ class CraneFmu(Fmi2Slave):
     # ----------------------------------------------------------------------------------------------------
     # Hooks for subclasses
     # ----------------------------------------------------------------------------------------------------
+    def update_initial_outputs(self) -> None:
+        """Compute the outputs that follow from the parameters alone, for a host reading them during
+        initialisation mode (called before each get there; default: nothing). A master that exchanges
+        values in initialisation mode then passes consistent start values on, for example the mechanics'
+        initial cylinder position to the hydraulics' equilibrium."""
+
     def initialize_model(self) -> None:
         """Build the physics from the parameters (called once, in exit_initialization_mode)."""
 
@@ -270,7 +277,11 @@ class CraneFmu(Fmi2Slave):
     # ----------------------------------------------------------------------------------------------------
     # FMI functions
     # ----------------------------------------------------------------------------------------------------
+    def enter_initialization_mode(self) -> None:
+        self._in_initialization_mode = True
+
     def exit_initialization_mode(self) -> None:
+        self._in_initialization_mode = False
         problem = self._first_problem(self._checked_parameters) or self._first_problem(self._checked_inputs)
         if problem is None:
             self._prepare_step_checks()
@@ -376,6 +387,13 @@ class CraneFmu(Fmi2Slave):
     # and refuses the next step with a message: pythonfmu would turn an exception here into fmi2Fatal.
     # ----------------------------------------------------------------------------------------------------
     def _get(self, type_name: str, vrs: list[int]) -> list:
+        if self._in_initialization_mode:
+            try:
+                self.update_initial_outputs()
+            except Exception as error:  # the parameters are checked, and reported, at exit
+                self.log(
+                    f"initial outputs not computed yet: {type(error).__name__}: {error}", Fmi2Status.warning
+                )
         readers = self._readable[type_name]
         try:
             return [readers[vr](self) for vr in vrs]

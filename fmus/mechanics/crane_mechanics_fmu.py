@@ -177,6 +177,17 @@ class CraneMechanics(CraneFmu):
         physics = {name: getattr(self, name) for name, *_ in _PHYSICS_PARAMETERS}
         return BoomParameters(geometry=geometry, inertia_model=str(self.inertia_model), **physics)
 
+    def update_initial_outputs(self):
+        # During initialisation the motion outputs follow from the initial angle alone (the hydraulics'
+        # equilibrium start reads cylinder_position then); exit_initialization_mode computes them all.
+        geometry = BoomGeometry(**{name: getattr(self, name) for name, _, _ in _GEOMETRY_PARAMETERS})
+        self.boom_angle = float(self.initial_boom_angle)
+        self.boom_angular_velocity = float(self.initial_boom_angular_velocity)
+        self.cylinder_position = float(geometry.cylinder_position(self.boom_angle))
+        self.cylinder_velocity = float(
+            geometry.position_per_angle(self.boom_angle) * self.boom_angular_velocity
+        )
+
     def initialize_model(self):
         try:
             boom = BoomMechanics(self._parameters(), self.max_substep)

@@ -237,3 +237,16 @@ def test_the_bundled_package_runs_on_its_own(mechanics_fmu, mechanics):
     for k in range(100):
         instance.step(k * 1e-3, 24000.0)
     assert float(angle) == instance.get("boom_angle")[0]
+
+
+def test_motion_outputs_are_known_during_initialisation(mechanics):
+    """A master exchanging values in initialisation mode reads the initial cylinder position (the hydraulics'
+    equilibrium start needs it) before exitInitializationMode computes everything."""
+    instance = mechanics()
+    instance.fmu.enterInitializationMode()
+    instance.set(initial_boom_angle=0.2)
+    position_in_initialisation = instance.get("cylinder_position", "boom_angle")
+    instance.fmu.exitInitializationMode()
+    assert position_in_initialisation == instance.get("cylinder_position", "boom_angle")
+    assert position_in_initialisation[1] == 0.2
+    assert 0.0 < position_in_initialisation[0] < 0.5
