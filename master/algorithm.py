@@ -65,15 +65,21 @@ class FixedStepAlgorithm:
         self._recording: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
 
     def initialize(self, start_time: float, stop_time: float) -> None:
-        """Set up, enter and exit initialisation mode, exchanging the start values once in between."""
+        """Set up and enter initialisation mode; exchange values; exit initialisation mode.
+
+        The exchange runs once per component: an FMU may compute an output in initialisation mode from
+        an input (the hydraulics' equilibrium pressures from the mechanics' start position, say), so a
+        chain of n components needs n exchanges for the start values to reach its end.
+        """
         try:
             for member in self.order:
                 member.slave.setup_experiment(start_time, stop_time)
                 member.slave.enter_initialization_mode()
-            for member in self.order:
-                member.get_outputs()
-            for member in self.order:
-                member.set_inputs()
+            for _ in self.order:
+                for member in self.order:
+                    member.get_outputs()
+                for member in self.order:
+                    member.set_inputs()
             for member in self.order:
                 member.slave.exit_initialization_mode()
                 member.get_outputs()
