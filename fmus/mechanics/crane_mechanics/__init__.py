@@ -3,12 +3,19 @@
 Modules, one concept each: ``boom_geometry`` (the cylinder triangle, shared with the controller),
 ``parameters``, ``inertia``, ``friction``, ``end_stops``, ``energy``, ``equilibrium``, ``boom_dynamics``
 (equations of motion and the compiled integrator) and ``model`` (the object the FMU drives).
+``numba_cache`` clears the compiled kernels when any source (the shared geometry included) changed.
 """
 
-from .boom_geometry import BoomGeometry
-from .equilibrium import static_cylinder_force, static_spring_angle
-from .model import BoomMechanics, IntegrationError
-from .parameters import BoomParameters
+from pathlib import Path
+
+from .numba_cache import refresh_numba_cache
+
+refresh_numba_cache(Path(__file__).resolve().parent)
+
+from .boom_geometry import BoomGeometry  # noqa: E402 - after the cache check
+from .equilibrium import static_cylinder_force, static_spring_angle  # noqa: E402
+from .model import BoomMechanics, IntegrationError  # noqa: E402
+from .parameters import BoomParameters  # noqa: E402
 
 __all__ = [
     "BoomGeometry",

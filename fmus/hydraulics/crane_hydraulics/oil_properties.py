@@ -1,0 +1,1 @@
+../../common/oil_properties.py
