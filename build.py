@@ -53,6 +53,8 @@ CRANE_CONNECTIONS = [
     ("hydraulics.motor_speed", "controller.motor_speed"),
 ]
 
+START_BOOM_ANGLE = -0.3  # rad: theta10, where every thesis test starts (the linearisation point, ch. 6.4)
+
 OSCILLATOR_CONNECTIONS = [
     ("plant.position", "controller.position"),
     ("plant.velocity", "controller.velocity"),
@@ -132,6 +134,28 @@ def build_examples(destination: Path) -> list[Path]:
     return [plant, controller, ssp]
 
 
+def crane_start_values(boom_angle: float = START_BOOM_ANGLE) -> dict[str, dict[str, float | int]]:
+    """Parameter values that start the crane at rest in equilibrium at ``boom_angle`` [rad].
+
+    The hydraulics start at rest with the cylinder force that holds the boom there (mechanics' static
+    balance, friction free at rest: 23.37 kN, 70.8 bar on the piston at -0.3 rad), the mechanics at rest with
+    the spring at its static deflection. Computed here from the mechanics package at build time, so that the
+    system file itself starts in equilibrium in any master.
+    """
+    sys.path.insert(0, str(ROOT / "fmus" / "mechanics"))
+    from crane_mechanics import BoomParameters, static_cylinder_force
+
+    return {
+        "hydraulics": {
+            "initialization_mode": 1,
+            "initial_cylinder_force": static_cylinder_force(boom_angle, BoomParameters()),
+        },
+        "mechanics": {"initial_boom_angle": boom_angle},
+        # The operator's active-holding request (the thesis' AHI) is an input nothing in the system feeds.
+        "controller": {"active_holding": True},
+    }
+
+
 def build_crane_ssp(fmu_folder: Path, destination: Path) -> Path | None:
     fmus = {name: fmu_folder / f"{model}.fmu" for name, model in CRANE_COMPONENTS.items()}
     if not all(path.is_file() for path in fmus.values()):
@@ -140,6 +164,7 @@ def build_crane_ssp(fmu_folder: Path, destination: Path) -> Path | None:
         "crane",
         {name: f"resources/{path.name}" for name, path in fmus.items()},
         CRANE_CONNECTIONS,
+        parameters=crane_start_values(),
         connectors={name: connectors_of_fmu(path) for name, path in fmus.items()},
     )
     return write_ssp(destination, ssd, {f"resources/{path.name}": path for path in fmus.values()})

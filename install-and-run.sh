@@ -30,6 +30,6 @@ fi
 
 .venv/bin/python build.py
 
-# The main job. Until the three crane FMUs exist, it runs the oscillator example system
-# (a mass-spring-damper plant under PD control, two plain pythonfmu FMUs).
-.venv/bin/python -m master simulate build/examples/oscillator.ssp --stop-time 5 --out out/oscillator --plot
+# The main job: the benchmark scenario (2800 rpm trajectory, static hold, reopening) through the
+# co-simulation of the three crane FMUs; prints its figures of merit, writes out/benchmark/ with figures.
+.venv/bin/python -m master run benchmark --out out/benchmark --plot

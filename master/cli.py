@@ -1,8 +1,12 @@
-"""The command line: ``python -m master simulate SYSTEM --stop-time T [options]``.
+"""The command line.
+
+    python -m master simulate SYSTEM --stop-time T [options]   run any .ssp / .ssd system
+    python -m master list                                      the crane scenarios
+    python -m master run NAME [options]                        run a crane scenario by name
 
 Exit codes: 0 the run completed; 1 the run failed during stepping (results up to the failure are written);
-2 bad input (a file, component, variable or option; nothing was run); 130 interrupted by SIGINT or SIGTERM
-(results so far are written); 3 an internal error of the master (with its traceback).
+2 bad input (a file, component, variable or option; nothing was run); 3 an internal error of the master
+(with its traceback); 130 interrupted by SIGINT or SIGTERM (results so far are written).
 
 The process ends with ``os._exit`` after flushing its output: pythonfmu 0.7 can abort the interpreter's
 own exit-time cleanup ("corrupted double-linked list") after Python FMUs were loaded, even when every
@@ -24,53 +28,73 @@ from master.errors import MasterError
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL_ERROR, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m master", description=__doc__.split("\n")[0])
-    commands = parser.add_subparsers(dest="command", required=True)
-    run = commands.add_parser("simulate", help="run a system given as an .ssp or .ssd file")
-    run.add_argument("system", help="the system: an .ssp archive, or an .ssd file with its FMUs beside it")
-    run.add_argument(
-        "--stop-time", type=float, default=None, help="simulated end time [s] (default: the SSD's)"
+def _add_run_options(command: argparse.ArgumentParser, defaults_from: str) -> None:
+    """The options that ``simulate`` and ``run`` share; ``defaults_from`` names where defaults come from."""
+    command.add_argument(
+        "--stop-time", type=float, default=None, help=f"simulated end time [s] ({defaults_from})"
     )
-    run.add_argument("--start-time", type=float, default=0.0, help="simulated start time [s] (default 0)")
-    run.add_argument("--step-size", type=float, default=1e-3, help="communication step [s] (default 0.001)")
-    run.add_argument(
+    command.add_argument(
+        "--step-size", type=float, default=None, help=f"communication step [s] ({defaults_from})"
+    )
+    command.add_argument(
         "--coupling",
         choices=COUPLINGS,
-        default="gauss-seidel",
-        help="gauss-seidel (default; components in SSD order) or jacobi (as libcosim and ecos)",
+        default=None,
+        help="gauss-seidel (components in SSD order) or jacobi (as libcosim and ecos); "
+        f"default: {defaults_from}",
     )
-    run.add_argument("--order", default=None, help="Gauss-Seidel order as comma-separated component names")
-    run.add_argument(
+    command.add_argument(
         "--fmu",
         action="append",
         default=[],
         metavar="COMPONENT=FILE.fmu",
         help="replace a component by another FMU with the same interface (repeatable)",
     )
-    run.add_argument(
+    command.add_argument(
         "--set",
         action="append",
         default=[],
         metavar="COMPONENT.VARIABLE=VALUE",
         help="set a parameter or input start value (repeatable)",
     )
-    run.add_argument(
+    command.add_argument(
+        "--out", default=None, help="folder for results.csv and summary.json (default ./out/...)"
+    )
+    command.add_argument("--plot", action="store_true", help="also write PNG figures")
+    command.add_argument("--no-progress", action="store_true", help="never show a progress bar")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m master", description=__doc__.split("\n")[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    simulate = commands.add_parser("simulate", help="run a system given as an .ssp or .ssd file")
+    simulate.add_argument(
+        "system", help="the system: an .ssp archive, or an .ssd file with its FMUs beside it"
+    )
+    _add_run_options(simulate, "default: the SSD's stop time, 0.001 s, gauss-seidel")
+    simulate.add_argument(
+        "--start-time", type=float, default=0.0, help="simulated start time [s] (default 0)"
+    )
+    simulate.add_argument(
+        "--order", default=None, help="Gauss-Seidel order as comma-separated component names"
+    )
+    simulate.add_argument(
         "--record",
         action="append",
         default=None,
         metavar="COMPONENT.VARIABLE",
         help="record this variable (repeatable; default: every output of every component)",
     )
-    run.add_argument("--out", default="out", help="folder for results.csv and summary.json (default ./out)")
-    run.add_argument("--plot", action="store_true", help="also write PNG figures of the recorded variables")
-    run.add_argument(
+    simulate.add_argument(
         "--realtime", action="store_true", help="pace the steps to the wall clock, count overruns"
     )
-    run.add_argument("--no-progress", action="store_true", help="never show a progress bar")
-    run.add_argument(
-        "--log", action="store_true", help="print the FMUs' warning and error messages as they come"
+    simulate.add_argument(
+        "--log", action="store_true", help="print the FMUs' warnings and errors as they come"
     )
+    commands.add_parser("list", help="list the crane scenarios (scenarios/*.toml)")
+    run = commands.add_parser("run", help="run a crane scenario by name and print its figures of merit")
+    run.add_argument("name", help="the scenario (see `python -m master list`)")
+    _add_run_options(run, "default: the scenario's")
     return parser
 
 
@@ -84,29 +108,69 @@ def _pairs(items: list[str], option: str) -> dict[str, str]:
     return pairs
 
 
+def _announce(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
 def run_simulate(arguments: argparse.Namespace) -> int:
     from master.simulation import simulate
 
     result = simulate(
         arguments.system,
         stop_time=arguments.stop_time,
-        step_size=arguments.step_size,
+        step_size=arguments.step_size or 1e-3,
         start_time=arguments.start_time,
-        coupling=arguments.coupling,
+        coupling=arguments.coupling or "gauss-seidel",
         order=None if arguments.order is None else [n.strip() for n in arguments.order.split(",")],
         fmu=_pairs(arguments.fmu, "--fmu"),
         parameters=_pairs(arguments.set, "--set"),
         record=arguments.record,
-        out_dir=Path(arguments.out),
+        out_dir=Path(arguments.out or "out"),
         plot=arguments.plot,
         realtime=arguments.realtime,
         progress=False if arguments.no_progress else None,
         echo_log=arguments.log,
-        on_start=lambda line: print(line, file=sys.stderr, flush=True),
+        on_start=_announce,
     )
+    print_table(summary_rows(result.summary, result.files))
+    return finish(result)
+
+
+def run_list() -> int:
+    from crane_scenarios.scenario import load_scenario, scenario_names
+
+    names = scenario_names()
+    width = max(len(name) for name in names)
+    for name in names:
+        scenario = load_scenario(name)
+        print(f"{name:<{width}}  {scenario.stop_time:5.1f} s  {scenario.description}")
+    return EXIT_OK
+
+
+def run_scenario_command(arguments: argparse.Namespace) -> int:
+    from crane_scenarios.runner import metrics_table, run_scenario
+
+    result, metrics, scenario = run_scenario(
+        arguments.name,
+        out_dir=Path(arguments.out or Path("out") / arguments.name),
+        parameters=_pairs(arguments.set, "--set"),
+        fmu=_pairs(arguments.fmu, "--fmu"),
+        plot=arguments.plot,
+        stop_time=arguments.stop_time,
+        step_size=arguments.step_size,
+        coupling=arguments.coupling,
+        progress=False if arguments.no_progress else None,
+        on_start=_announce,
+    )
+    print(f"{scenario.name}: {scenario.description}")
+    print_table(metrics_table(metrics) + summary_rows(result.summary, result.files))
+    return finish(result)
+
+
+def finish(result) -> int:
+    """Print the run's warnings and error; the exit code of its status."""
     for warning in result.warnings:
         print(f"warning: {warning}", file=sys.stderr)
-    print_summary(result.summary, result.files)
     if result.status == "failed":
         print(f"error: {result.error}", file=sys.stderr)
         return EXIT_FAILED
@@ -116,13 +180,11 @@ def run_simulate(arguments: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def print_summary(summary: dict, files: dict[str, Path]) -> None:
+def summary_rows(summary: dict, files: dict[str, Path]) -> list[tuple[str, str]]:
+    simulated = summary["end_time_s"] - summary["start_time_s"]
     rows = [
         ("status", summary["status"]),
-        (
-            "simulated",
-            f"{summary['end_time_s'] - summary['start_time_s']:.6g} s of {summary['stop_time_s']:.6g} s",
-        ),
+        ("simulated", f"{simulated:.6g} s of {summary['stop_time_s']:.6g} s"),
         ("steps", f"{summary['steps']} x {summary['step_size_s']:.6g} s ({summary['coupling']})"),
         (
             "wall time",
@@ -144,25 +206,32 @@ def print_summary(summary: dict, files: dict[str, Path]) -> None:
                 f"(max lateness {1e3 * summary['realtime_max_lateness_s']:.3f} ms)",
             )
         )
-    for name, path in files.items():
-        rows.append((name, str(path)))
+    rows += [(name, str(path)) for name, path in files.items()]
+    return rows
+
+
+def print_table(rows: list[tuple[str, str]]) -> None:
     width = max(len(label) for label, _ in rows)
     for label, value in rows:
         print(f"{label:<{width}}  {value}")
     sys.stdout.flush()
 
 
-def _raise_interrupt(signal_number: int, frame: object) -> None:
+def _raise_interrupt(signal_number: int, frame: object) -> None:  # signal handler signature
     raise KeyboardInterrupt(signal.Signals(signal_number).name)
 
 
 def main(argv: list[str] | None = None) -> None:
     """Parse, run, flush, and end the process with the exit code (see the module docstring)."""
-    parser = build_parser()
-    arguments = parser.parse_args(argv)
+    arguments = build_parser().parse_args(argv)
     signal.signal(signal.SIGTERM, _raise_interrupt)
+    commands = {
+        "simulate": lambda: run_simulate(arguments),
+        "list": run_list,
+        "run": lambda: run_scenario_command(arguments),
+    }
     try:
-        code = run_simulate(arguments)
+        code = commands[arguments.command]()
     except MasterError as error:
         print(f"error: {error}", file=sys.stderr)
         code = EXIT_BAD_INPUT

@@ -140,6 +140,7 @@ class System:
                     variable=name,
                 ) from error
             values[(component, name)] = (value, "--set")
+        self.given_start_values = set(values)
         for (component, name), (value, origin) in values.items():
             slave = self.members[component].slave
             variable = slave.variables[name]
@@ -224,7 +225,12 @@ class System:
 
         for member in self.members.values():
             for variable in member.slave.variables.values():
-                if variable.causality == "input" and (member.name, variable.name) not in connected_inputs:
+                key = (member.name, variable.name)
+                if (
+                    variable.causality == "input"
+                    and key not in connected_inputs
+                    and key not in self.given_start_values
+                ):
                     self.warnings.append(
                         f"{self.file}: {member.name}.{variable.name}: input is not connected; "
                         f"it keeps its start value {variable.start}"

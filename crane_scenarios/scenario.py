@@ -1,0 +1,89 @@
+"""The thesis' tests as named scenarios: one small TOML file each in ``scenarios/``.
+
+A scenario file says what to run on the crane system and nothing about how the master works::
+
+    description = "1000 rpm trajectory, position controller P ..."
+    thesis = "chapter 9 test 4"
+    stop_time = 37.0              # s
+    # optional: system = "build/crane.ssp", step_size = 0.001, coupling = "gauss-seidel"
+
+    [parameters]                  # start values, as with --set: "component.variable" = value
+    "controller.trajectory" = 0
+
+Every scenario starts at rest in equilibrium at theta1 = -0.3 rad: ``build/crane.ssp`` binds the hydraulics'
+rest state to the cylinder force that holds the boom there (see ``build.py``).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from master.errors import MasterError
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO_FOLDER = ROOT / "scenarios"
+KNOWN_KEYS = {"description", "thesis", "stop_time", "step_size", "coupling", "system", "parameters"}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A named run of the crane system."""
+
+    name: str
+    description: str
+    thesis: str
+    stop_time: float
+    parameters: dict[str, bool | int | float | str] = field(default_factory=dict)
+    system: Path = ROOT / "build" / "crane.ssp"
+    step_size: float = 1e-3
+    coupling: str = "gauss-seidel"
+    file: Path | None = None
+
+
+def scenario_names(folder: Path = SCENARIO_FOLDER) -> list[str]:
+    """The names of the scenarios in ``folder`` (default ``scenarios/``), sorted."""
+    return sorted(path.stem for path in folder.glob("*.toml"))
+
+
+def load_scenario(name: str, folder: Path = SCENARIO_FOLDER) -> Scenario:
+    """Read ``<folder>/<name>.toml``; a :class:`MasterError` names the file and what is wrong."""
+    path = folder / f"{name}.toml"
+    if not path.is_file():
+        raise MasterError(
+            f"no scenario named {name!r}; the scenarios are: {', '.join(scenario_names(folder))}",
+            file=str(folder),
+        )
+    try:
+        content = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as error:
+        raise MasterError(f"not valid TOML: {error}", file=str(path)) from error
+    unknown = sorted(set(content) - KNOWN_KEYS)
+    if unknown:
+        raise MasterError(
+            f"unknown keys {', '.join(unknown)} (known: {', '.join(sorted(KNOWN_KEYS))})", file=str(path)
+        )
+    for key in ("description", "stop_time"):
+        if key not in content:
+            raise MasterError(f"the key {key!r} is missing", file=str(path))
+    parameters = content.get("parameters", {})
+    for key, value in parameters.items():
+        if "." not in key or not isinstance(value, bool | int | float | str):
+            raise MasterError(
+                f'parameter {key!r} = {value!r}: expected "component.variable" = a number, a '
+                "Boolean or a string",
+                file=str(path),
+            )
+    system = Path(content.get("system", "build/crane.ssp"))
+    return Scenario(
+        name=name,
+        description=str(content["description"]),
+        thesis=str(content.get("thesis", "")),
+        stop_time=float(content["stop_time"]),
+        parameters=dict(parameters),
+        system=system if system.is_absolute() else ROOT / system,
+        step_size=float(content.get("step_size", 1e-3)),
+        coupling=str(content.get("coupling", "gauss-seidel")),
+        file=path,
+    )

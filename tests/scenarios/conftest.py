@@ -1,0 +1,30 @@
+"""The crane system built once per session, and each scenario run at most once per session."""
+
+from __future__ import annotations
+
+import pytest
+
+from crane_scenarios.runner import run_scenario
+
+
+@pytest.fixture(scope="session")
+def crane_system(build_script, tmp_path_factory):
+    """build/crane.ssp made by build.py into a temporary folder (the FMUs unpack into the shared cache)."""
+    folder = tmp_path_factory.mktemp("crane-build")
+    assert build_script.main(["--out", str(folder)]) == 0
+    return folder / "crane.ssp"
+
+
+@pytest.fixture(scope="session")
+def scenario_run(crane_system):
+    """``scenario_run(name)``: (result, metrics) of the scenario, run once per session through the master."""
+    runs = {}
+
+    def run(name: str):
+        if name not in runs:
+            result, metrics, _ = run_scenario(name, system=crane_system, progress=False)
+            assert result.status == "completed", result.error
+            runs[name] = (result, metrics)
+        return runs[name]
+
+    return run
