@@ -53,10 +53,10 @@ def run_scenario(
             "the crane system does not exist yet: run `python build.py` first", file=str(system)
         )
     values = {**scenario.parameters, **(parameters or {})}
-    step = step_size or scenario.step_size
+    step = scenario.step_size if step_size is None else step_size
     result = simulate(
         system,
-        stop_time=stop_time or scenario.stop_time,
+        stop_time=scenario.stop_time if stop_time is None else stop_time,
         step_size=step,
         coupling=coupling or scenario.coupling,
         fmu=fmu,

@@ -94,6 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
     commands.add_parser("list", help="list the crane scenarios (scenarios/*.toml)")
     run = commands.add_parser("run", help="run a crane scenario by name and print its figures of merit")
     run.add_argument("name", help="the scenario (see `python -m master list`)")
+    run.add_argument("--system", default=None, help="another crane system file (default: the scenario's)")
     _add_run_options(run, "default: the scenario's")
     return parser
 
@@ -118,7 +119,7 @@ def run_simulate(arguments: argparse.Namespace) -> int:
     result = simulate(
         arguments.system,
         stop_time=arguments.stop_time,
-        step_size=arguments.step_size or 1e-3,
+        step_size=1e-3 if arguments.step_size is None else arguments.step_size,
         start_time=arguments.start_time,
         coupling=arguments.coupling or "gauss-seidel",
         order=None if arguments.order is None else [n.strip() for n in arguments.order.split(",")],
@@ -161,6 +162,7 @@ def run_scenario_command(arguments: argparse.Namespace) -> int:
         coupling=arguments.coupling,
         progress=False if arguments.no_progress else None,
         on_start=_announce,
+        system=arguments.system,
     )
     print(f"{scenario.name}: {scenario.description}")
     print_table(metrics_table(metrics) + summary_rows(result.summary, result.files))

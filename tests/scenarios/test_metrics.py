@@ -100,3 +100,20 @@ def test_bad_scenario_files_are_named(tmp_path):
     (tmp_path / "loose.toml").write_text("description = 'x'\nstop_time = 1.0\n[parameters]\ntrajectory = 1\n")
     with pytest.raises(MasterError, match="parameter 'trajectory' = 1: expected"):
         load_scenario("loose", tmp_path)
+
+
+def test_run_command_rejects_bad_input(run_cli_main):
+    for arguments, expected in (
+        (["run", "nothing"], "no scenario named 'nothing'; the scenarios are: benchmark"),
+        (["run", "benchmark", "--step-size", "0"], "step size must be positive"),
+        (["run", "benchmark", "--set", "controller.trajectory=fast"], "controller.trajectory: --set: 'fast'"),
+    ):
+        process = run_cli_main(*arguments)
+        assert process.returncode == 2, process.stderr
+        assert expected in process.stderr
+
+
+def test_list_names_every_scenario(run_cli_main):
+    process = run_cli_main("list")
+    assert process.returncode == 0
+    assert [line.split()[0] for line in process.stdout.splitlines()] == scenario_names()
