@@ -74,6 +74,8 @@ class ExchangeBuffer:
         self.value_references = (ctypes.c_uint * max(self.size, 1))(*value_references)
         self.values = (_CTYPES[type_name] * max(self.size, 1))()
         self.view = np.frombuffer(self.values, dtype=_NUMPY[type_name])[: self.size]
+        self.setter = None  # fmi2Set<type> and fmi2Get<type> of the FMU, set by FmuSlave.buffer
+        self.getter = None
 
 
 class FmuSlave:
@@ -118,6 +120,7 @@ class FmuSlave:
                 f"the FMU's binary cannot be loaded: {error}", file=source_label, component=component
             ) from error
         self._functions = self._fmu._functions
+        self._do_step = self._functions["fmi2DoStep"]
         self._handle = None
         self._state = "loaded"
         self.can_handle_variable_step = bool(md.coSimulation.canHandleVariableCommunicationStepSize)
@@ -136,7 +139,11 @@ class FmuSlave:
             ) from None
 
     def buffer(self, names: list[str], type_name: str) -> ExchangeBuffer:
-        return ExchangeBuffer(type_name, names, [self.variables[n].value_reference for n in names])
+        buffer = ExchangeBuffer(type_name, names, [self.variables[n].value_reference for n in names])
+        # the bound C functions, looked up once: the step loop then calls them directly
+        buffer.setter = self._functions[f"fmi2Set{type_name}"]
+        buffer.getter = self._functions[f"fmi2Get{type_name}"]
+        return buffer
 
     # --------------------------------------------------------------------------------------------------------
     def _make_callbacks(self) -> fmi2CallbackFunctions:
@@ -196,11 +203,15 @@ class FmuSlave:
 
     def set_values(self, buffer: ExchangeBuffer) -> None:
         if buffer.size:
-            self._call(f"fmi2Set{buffer.type_name}", buffer.value_references, buffer.size, buffer.values)
+            status = buffer.setter(self._handle, buffer.value_references, buffer.size, buffer.values)
+            if status > 1:
+                self._check(f"fmi2Set{buffer.type_name}", status)
 
     def get_values(self, buffer: ExchangeBuffer) -> None:
         if buffer.size:
-            self._call(f"fmi2Get{buffer.type_name}", buffer.value_references, buffer.size, buffer.values)
+            status = buffer.getter(self._handle, buffer.value_references, buffer.size, buffer.values)
+            if status > 1:
+                self._check(f"fmi2Get{buffer.type_name}", status)
 
     def set_string(self, name: str, value: str) -> None:
         references = (ctypes.c_uint * 1)(self.variables[name].value_reference)
@@ -208,7 +219,9 @@ class FmuSlave:
         self._call("fmi2SetString", references, 1, values)
 
     def do_step(self, time: float, step_size: float) -> None:
-        self._check("fmi2DoStep", self._functions["fmi2DoStep"](self._handle, time, step_size, FMI2_TRUE))
+        status = self._do_step(self._handle, time, step_size, FMI2_TRUE)
+        if status > 1:
+            self._check("fmi2DoStep", status)
 
     def terminate(self) -> None:
         if self._state == "stepping":
