@@ -88,6 +88,11 @@ def make_reproducible(source: Path, target: Path) -> None:
     """Rewrite an FMU with sorted entries, fixed times and modes, no date, and a content-derived GUID."""
     with zipfile.ZipFile(source) as archive:
         entries = {name: archive.read(name) for name in archive.namelist() if not name.endswith("/")}
+    if not any(name.startswith("binaries/linux64/") for name in entries):
+        raise RuntimeError(
+            f"{source.name} has no binaries/linux64: pythonfmu was imported from an FMU's resources folder "
+            "(a process that has loaded Python FMUs shares their modules); build in a fresh process"
+        )
     description = entries.pop("modelDescription.xml").decode("utf-8")
     description = re.sub(r'\s+generationDateAndTime="[^"]*"', "", description)
     description = re.sub(r'guid="[^"]*"', 'guid="{GUID}"', description, count=1)

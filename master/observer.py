@@ -11,11 +11,14 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+CSV_CHUNK_ROWS = 5000
 
 
 @dataclass(frozen=True)
@@ -51,22 +54,30 @@ class Recorder:
         """
         header = ",".join(f'"{name}"' for name in ["time", *(c.label for c in self.columns)])
         integer_columns = [i + 1 for i, c in enumerate(self.columns) if c.type_name != "Real"]
-        lines = [header]
-        for row in self.values().tolist():
-            for index in integer_columns:
-                row[index] = int(row[index])
-            lines.append(",".join(map(repr, row)))
-        atomic_write_text(path, "\n".join(lines) + "\n")
+        values = self.values()
+
+        def chunks():  # a few thousand rows at a time: the text of a long run never sits in memory whole
+            yield header + "\n"
+            for start in range(0, len(values), CSV_CHUNK_ROWS):
+                lines = []
+                for row in values[start : start + CSV_CHUNK_ROWS].tolist():
+                    for index in integer_columns:
+                        row[index] = int(row[index])
+                    lines.append(",".join(map(repr, row)))
+                yield "\n".join(lines) + "\n"
+
+        atomic_write_text(path, chunks())
 
 
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename."""
+def atomic_write_text(path: Path, text: str | Iterable[str]) -> None:
+    """Write ``text`` (or its pieces) to ``path`` through a temporary file in the same folder and a rename."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(handle, "w", encoding="utf-8", newline="\n") as stream:
-            stream.write(text)
+            for piece in [text] if isinstance(text, str) else text:
+                stream.write(piece)
             stream.flush()
             os.fsync(stream.fileno())
         os.replace(temporary, path)

@@ -171,7 +171,7 @@ def simulate(
     if timer is not None:
         summary["realtime_overruns"] = timer.overruns
         summary["realtime_max_lateness_s"] = timer.max_lateness
-    result = SimulationResult(status, summary, recorder.columns, recorder.values().copy(), error, warnings)
+    result = SimulationResult(status, summary, recorder.columns, recorder.values(), error, warnings)
     if out is not None:
         result.files = write_outputs(result, recorder, out, plot)
     return result

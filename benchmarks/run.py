@@ -1,0 +1,250 @@
+"""Measure the co-simulation's speed on this machine, print a table and write benchmarks/results.json.
+
+    python benchmarks/run.py [--steps 5000] [--memory-run 120] [--skip-startup]
+
+What it measures (nothing is asserted: the numbers depend on the machine and its load):
+
+1. the real-time factor of the ``benchmark`` scenario through ``python -m master run`` (a subprocess);
+2. wall time per 1 ms step of each FMU's doStep and of its input/output exchange, inside the same
+   Gauss-Seidel loop the master runs, and the master's own overhead (the step minus the FMI calls);
+3. the FMI floor in the same run: for each crane FMU an empty pythonfmu FMU with the same variables (built
+   here), stepped the same way, and the ratio of each FMU's cost to its empty twin;
+4. start-up: the time of ``python build.py``, and load-to-first-step with a cold FMU cache (numba compiles)
+   and with a warm one;
+5. the peak resident memory of a run of ``--memory-run`` seconds recording every output.
+
+The monolithic reference's cost (item 4 of issue 8) is measured by benchmarks/cosimulation_error.py.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from master.algorithm import FixedStepAlgorithm  # noqa: E402
+from master.observer import Recorder  # noqa: E402
+from master.ssp_writer import connectors_of_fmu, system_structure_xml, write_ssp  # noqa: E402
+from master.system import System  # noqa: E402
+from master.system_structure import load_system_structure  # noqa: E402
+
+STEP = 1e-3
+EMPTY_TEMPLATE = '''
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+
+
+class {name}(Fmi2Slave):
+    """The variables of {model}, and a doStep that does nothing: the FMI call path alone."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        for variable_name, kind, causality in {variables!r}:
+            setattr(self, variable_name, {{"Real": 0.0, "Integer": 0, "Boolean": False}}[kind])
+            keywords = {{"causality": getattr(Fmi2Causality, causality)}}
+            if kind != "Real":
+                keywords["variability"] = Fmi2Variability.discrete
+            if causality == "output":
+                keywords["initial"] = Fmi2Initial.exact
+            self.register_variable({{"Real": Real, "Integer": Integer, "Boolean": Boolean}}[kind](
+                variable_name, start=getattr(self, variable_name), **keywords))
+
+    def do_step(self, current_time, step_size):
+        return True
+'''
+
+
+def python(*arguments: str, environment: dict | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, *arguments],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, **(environment or {})},
+    )
+
+
+def benchmark_parameters() -> dict[str, str]:
+    from crane_scenarios.scenario import load_scenario
+
+    return {
+        key: str(value).lower() if isinstance(value, bool) else str(value)
+        for key, value in load_scenario("benchmark").parameters.items()
+    }
+
+
+def timed_loop(system_file: Path, parameters: dict[str, str], steps: int) -> dict[str, float]:
+    """Microseconds per step: each component's exchange and doStep, and the master's remainder."""
+    system = System(load_system_structure(system_file), start_values=parameters)
+    try:
+        algorithm = FixedStepAlgorithm(system, STEP, "gauss-seidel")
+        algorithm.initialize(0.0, steps * STEP)
+        recorder = Recorder(system.columns, steps)
+        algorithm.prepare_recording(recorder)
+        algorithm.record(recorder, 0.0)
+        clock = time.perf_counter
+        exchange = {m.name: 0.0 for m in algorithm.order}
+        stepping = dict(exchange)
+        started = clock()
+        for k in range(steps):
+            now = k * STEP
+            for member in algorithm.order:
+                a = clock()
+                member.set_inputs()
+                b = clock()
+                member.slave.do_step(now, STEP)
+                c = clock()
+                member.get_outputs()
+                d = clock()
+                exchange[member.name] += (b - a) + (d - c)
+                stepping[member.name] += c - b
+            algorithm.record(recorder, now + STEP)
+        total = clock() - started
+    finally:
+        system.free()
+    per_step = 1e6 / steps
+    result = {f"{name}.doStep": stepping[name] * per_step for name in stepping}
+    result.update({f"{name}.exchange": exchange[name] * per_step for name in exchange})
+    result["step"] = total * per_step
+    result["master"] = result["step"] - sum(stepping.values()) * per_step - sum(exchange.values()) * per_step
+    return result
+
+
+def empty_twin(system_file: Path, folder: Path) -> Path:
+    """An .ssp with, for each component, an empty FMU with the same variables, and the same connections."""
+    sys.path.insert(0, str(ROOT))
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("crane_build_script", ROOT / "build.py")
+    build_script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(build_script)
+    structure = load_system_structure(system_file)
+    resources, components, connectors = {}, {}, {}
+    extracted = folder / "originals"
+    import zipfile
+
+    with zipfile.ZipFile(system_file) as archive:
+        archive.extractall(extracted)
+    for component in structure.components:
+        original = extracted / component.fmu_source
+        variables = [(n, t, k) for n, k, t in connectors_of_fmu(original) if k in ("input", "output")]
+        model = f"Empty{original.stem}"
+        script = folder / f"empty_{component.name}_twin.py"
+        script.write_text(EMPTY_TEMPLATE.format(name=model, model=original.stem, variables=variables))
+        fmu = build_script.build_fmu(script, [], folder / "fmus")
+        resources[f"resources/{fmu.name}"] = fmu
+        components[component.name] = f"resources/{fmu.name}"
+        connectors[component.name] = connectors_of_fmu(fmu)
+    connections = [
+        (f"{c.start_component}.{c.start_variable}", f"{c.end_component}.{c.end_variable}")
+        for c in structure.connections
+    ]
+    ssd = system_structure_xml("empty-twin", components, connections, connectors=connectors)
+    return write_ssp(folder / "empty-twin.ssp", ssd, resources)
+
+
+def startup() -> dict[str, float]:
+    """Seconds from the start of the process to the first step, with a cold and then a warm FMU cache."""
+    times = {}
+    with tempfile.TemporaryDirectory(prefix="crane-cold-cache-") as cache:
+        for label in ("cold", "warm"):
+            with tempfile.TemporaryDirectory() as out:
+                started = time.perf_counter()
+                python(
+                    "-m",
+                    "master",
+                    "run",
+                    "benchmark",
+                    "--stop-time",
+                    "0.001",
+                    "--out",
+                    out,
+                    environment={"CRANE_COSIM_CACHE": cache},
+                )
+                process_time = time.perf_counter() - started
+                summary = json.loads((Path(out) / "summary.json").read_text())
+            times[f"start_{label}_s"] = process_time - summary["wall_time_s"]
+    return times
+
+
+def peak_memory(seconds: float) -> float:
+    """Peak resident set size [MB] of a run of ``seconds`` recording every output (a child process)."""
+    with tempfile.TemporaryDirectory() as out:
+        before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        python("-m", "master", "run", "benchmark", "--stop-time", str(seconds), "--out", out, "--no-progress")
+        after = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    return max(after, before) / 1024.0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--steps", type=int, default=5000, help="steps of the timed loops (default 5000)")
+    parser.add_argument("--memory-run", type=float, default=120.0, help="simulated seconds of the memory run")
+    parser.add_argument("--skip-startup", action="store_true", help="skip the build and start-up timings")
+    arguments = parser.parse_args(argv)
+    results: dict[str, object] = {
+        "machine": {
+            "platform": platform.platform(),
+            "python": platform.python_version(),
+            "cpus": os.cpu_count(),
+            "load_average_at_start": os.getloadavg(),
+        },
+    }
+    if not arguments.skip_startup:
+        started = time.perf_counter()
+        python("build.py")
+        results["build_s"] = time.perf_counter() - started
+        results.update(startup())
+    system = ROOT / "build" / "crane.ssp"
+    parameters = benchmark_parameters()
+    twin_folder = tempfile.TemporaryDirectory()
+    twin = empty_twin(system, Path(twin_folder.name))  # before any FMU is loaded into this process
+    with tempfile.TemporaryDirectory() as out:
+        python("-m", "master", "run", "benchmark", "--out", out, "--no-progress")
+        summary = json.loads((Path(out) / "summary.json").read_text())
+    results["benchmark_realtime_factor"] = summary["realtime_factor"]
+    results["benchmark_us_per_step"] = summary["wall_time_per_step_us"]
+    results["crane_us_per_step"] = timed_loop(system, parameters, arguments.steps)
+    results["empty_twin_us_per_step"] = timed_loop(twin, {}, arguments.steps)
+    results["peak_memory_MB"] = peak_memory(arguments.memory_run)
+    results["memory_run_s"] = arguments.memory_run
+    results["machine"]["load_average_at_end"] = os.getloadavg()
+
+    crane, empty = results["crane_us_per_step"], results["empty_twin_us_per_step"]
+    factor, per_step = results["benchmark_realtime_factor"], results["benchmark_us_per_step"]
+    print(
+        f"benchmark scenario (python -m master run): real-time factor {factor:.2f}, {per_step:.1f} us a step"
+    )
+    print(f"{'us per 1 ms step':<28}{'crane FMU':>12}{'empty twin':>12}{'ratio':>8}")
+    for key in sorted(k for k in crane if "." in k):
+        print(f"{key:<28}{crane[key]:>12.1f}{empty[key]:>12.1f}{crane[key] / empty[key]:>8.2f}")
+    print(f"{'master overhead':<28}{crane['master']:>12.1f}{empty['master']:>12.1f}")
+    print(
+        f"{'whole step':<28}{crane['step']:>12.1f}{empty['step']:>12.1f}{crane['step'] / empty['step']:>8.2f}"
+    )
+    if "build_s" in results:
+        print(
+            f"build {results['build_s']:.1f} s; load to first step: cold {results['start_cold_s']:.1f} s, "
+            f"warm {results['start_warm_s']:.1f} s"
+        )
+    print(f"peak resident memory of a {arguments.memory_run:g} s run: {results['peak_memory_MB']:.0f} MB")
+    machine = results["machine"]
+    print(f"load average: {machine['load_average_at_start']} -> {machine['load_average_at_end']}")
+    (ROOT / "benchmarks" / "results.json").write_text(json.dumps(results, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    code = main()
+    sys.stdout.flush()
+    os._exit(code)
