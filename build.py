@@ -161,15 +161,26 @@ def crane_start_values(boom_angle: float = START_BOOM_ANGLE) -> dict[str, dict[s
     }
 
 
-def build_crane_ssp(fmu_folder: Path, destination: Path) -> Path | None:
+def build_crane_ssp(
+    fmu_folder: Path, destination: Path, parameters: dict[str, bool | int | float | str] | None = None
+) -> Path | None:
+    """``build/crane.ssp`` from the three crane FMUs in ``fmu_folder`` (None if one is missing).
+
+    ``parameters`` ("component.variable" -> value) are bound in the SSD beside the start values, so that
+    other tools run the same configuration (the cross-tool tests bind a scenario's parameters this way).
+    """
     fmus = {name: fmu_folder / f"{model}.fmu" for name, model in CRANE_COMPONENTS.items()}
     if not all(path.is_file() for path in fmus.values()):
         return None
+    bindings = crane_start_values()
+    for key, value in (parameters or {}).items():
+        component, _, variable = key.partition(".")
+        bindings.setdefault(component, {})[variable] = value
     ssd = system_structure_xml(
         "crane",
         {name: f"resources/{path.name}" for name, path in fmus.items()},
         CRANE_CONNECTIONS,
-        parameters=crane_start_values(),
+        parameters=bindings,
         connectors={name: connectors_of_fmu(path) for name, path in fmus.items()},
     )
     return write_ssp(destination, ssd, {f"resources/{path.name}": path for path in fmus.values()})

@@ -1,0 +1,70 @@
+"""The crane system in libcosim and ecos: the first 20 s of the benchmark scenario, every contract output at
+every step against our master's Jacobi run, to 1e-9 relative (they use Jacobi coupling too)."""
+
+from __future__ import annotations
+
+import pytest
+
+from crane_scenarios.scenario import load_scenario
+from master import simulate
+
+from .test_other_masters import read_csv, run_other_master
+
+CONTRACT_OUTPUTS = [
+    "hydraulics.cylinder_force",
+    "hydraulics.pressure_A",
+    "hydraulics.pressure_B",
+    "hydraulics.pressure_pump_A",
+    "hydraulics.pressure_pump_B",
+    "hydraulics.pressure_accumulator",
+    "hydraulics.motor_speed",
+    "mechanics.cylinder_position",
+    "mechanics.cylinder_velocity",
+    "mechanics.boom_angle",
+    "mechanics.boom_angular_velocity",
+    "mechanics.spring_angle",
+    "mechanics.spring_angular_velocity",
+    "controller.motor_speed_reference",
+    "controller.pocv_open",
+    "controller.boom_angle_reference",
+    "controller.cylinder_position_reference",
+    "controller.mode",
+]
+STOP_TIME = 20.0
+
+
+@pytest.fixture(scope="module")
+def benchmark_ssp(build_script, crane_fmu, tmp_path_factory):
+    """build/crane.ssp with the benchmark scenario's parameters bound in it, for tools without --set."""
+    folder = tmp_path_factory.mktemp("crane-benchmark")
+    for name in ("controller", "hydraulics", "mechanics"):
+        (folder / crane_fmu(name).name).write_bytes(crane_fmu(name).read_bytes())
+    return build_script.build_crane_ssp(
+        folder, folder / "benchmark.ssp", load_scenario("benchmark").parameters
+    )
+
+
+@pytest.fixture(scope="module")
+def ours(benchmark_ssp, tmp_path_factory):
+    out = tmp_path_factory.mktemp("ours")
+    result = simulate(benchmark_ssp, stop_time=STOP_TIME, coupling="jacobi", out_dir=out, progress=False)
+    assert result.status == "completed"
+    return read_csv(out / "results.csv")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("tool", ["libcosim", "ecos"])
+def test_benchmark_agrees_with_other_masters(benchmark_ssp, ours, tool, tmp_path):
+    header, values = ours
+    their_header, theirs = run_other_master(tool, benchmark_ssp, STOP_TIME, tmp_path / f"{tool}.csv")
+    ours_aligned = values[1:]  # their first row is t = h
+    assert len(theirs) == len(ours_aligned) == round(STOP_TIME / 1e-3)
+    worst = {}
+    for name in CONTRACT_OUTPUTS:
+        mine, other = ours_aligned[:, header.index(name)], theirs[:, their_header.index(name)]
+        scale = max(abs(mine).max(), 1e-300)
+        worst[name] = abs(mine - other).max() / scale
+    assert max(worst.values()) <= 1e-9, worst
+    # the run did what the benchmark does: the POCVs closed and reopened, the boom moved up and down
+    pocv = theirs[:, their_header.index("controller.pocv_open")]
+    assert pocv.min() == 0.0 and pocv[-1] == 1.0
