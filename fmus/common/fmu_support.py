@@ -25,8 +25,8 @@ What the base class guarantees, so that each FMU does not write it again:
   ``False`` into ``fmi2Discard``; it offers no way to return ``fmi2Error``. So nothing here lets an exception
   escape: every failure is logged with ``fmi2Error`` severity and the step returns ``fmi2Discard``. The
   outputs then keep their values from the last good step, so no NaN ever reaches an output.
-* A step size that is not positive and finite, or not a whole multiple of ``sample_time`` where the class
-  sets one, is refused the same way.
+* A step size that is not positive and finite, or neither a whole multiple nor a whole fraction of
+  ``sample_time`` where the class sets one, is refused the same way.
 * The FMU state holds the FMI variables, ``state_arrays()`` and the model's identity; a state or serialized
   state that another model made is refused with a message.
 
@@ -48,9 +48,20 @@ import numpy as np
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
-__all__ = ["CraneFmu", "ModelError"]
+__all__ = ["CraneFmu", "ModelError", "samples_in_step"]
 
 _STATE_FORMAT = "crane-fmu-state/1"
+
+
+def samples_in_step(current_time: float, step_size: float, sample_time: float) -> int:
+    """How many sample instants k * sample_time lie in [current_time, current_time + step_size).
+
+    A 1 ms controller stepped at 0.5 ms samples in every other step (1, 0, 1, 0, ...); stepped at 5 ms it
+    takes 5 samples a step. Times within 1e-9 of a sample time count as on it.
+    """
+    first = math.ceil(current_time / sample_time - 1e-9)
+    after = math.ceil((current_time + step_size) / sample_time - 1e-9)
+    return after - first
 
 
 class ModelError(Exception):
@@ -116,7 +127,8 @@ class CraneFmu(Fmi2Slave):
     Class attributes a subclass may set:
 
     ``sample_time``
-        If set [s], every communication step must be a whole multiple of it (a discrete controller).
+        If set [s], every communication step must be a whole multiple or a whole fraction of it (a discrete
+        controller: :func:`samples_in_step` says how many sample instants a step holds).
     ``model_version``
         Written into the FMU state; a state from another version is refused.
     ``can_handle_variable_step``
@@ -334,11 +346,13 @@ class CraneFmu(Fmi2Slave):
         if not (step_size > 0.0 and math.isfinite(step_size)):
             return f"communication step size = {step_size!r} s is not allowed; it must be positive and finite"
         if self.sample_time is not None:
-            multiple = step_size / self.sample_time
-            if abs(multiple - round(multiple)) > 1e-9 or round(multiple) < 1:
+            multiple, fraction = step_size / self.sample_time, self.sample_time / step_size
+            whole_multiple = abs(multiple - round(multiple)) <= 1e-9 and round(multiple) >= 1
+            whole_fraction = abs(fraction - round(fraction)) <= 1e-9 * fraction
+            if not (whole_multiple or whole_fraction):
                 return (
-                    f"communication step size = {step_size!r} s is not a whole multiple of the sample time "
-                    f"{self.sample_time!r} s"
+                    f"communication step size = {step_size!r} s is neither a whole multiple nor a whole "
+                    f"fraction of the sample time {self.sample_time!r} s"
                 )
         return None
 

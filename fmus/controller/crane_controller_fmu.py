@@ -11,7 +11,7 @@ import math
 import numpy as np
 from pythonfmu.enums import Fmi2Status
 
-from crane_controller.fmu_support import CraneFmu, ModelError
+from crane_controller.fmu_support import CraneFmu, ModelError, samples_in_step
 from crane_controller.mode_logic import SENSOR_NAMES, Mode
 from crane_controller.reference_pressure import RigidBoomModel
 from crane_controller.rig_constants import BOOM_ANGLE_MAX, BOOM_ANGLE_MIN, MOTOR_SPEED_LIMIT, SAMPLE_TIME
@@ -297,11 +297,15 @@ class CraneController(CraneFmu):
             bool(self.active_holding),
         )
         previous_mode = self.mode
-        for sample in range(round(step_size / self.sample_time)):
+        samples = samples_in_step(current_time, step_size, self.sample_time)
+        if samples == 0:  # a step shorter than the sample time: the commands are held
+            return
+        first_sample_time = math.ceil(current_time / self.sample_time - 1e-9) * self.sample_time
+        for sample in range(samples):
             commands = supervisor.step(measurements)
             if commands.mode != previous_mode:
                 self._report_mode_change(
-                    current_time + sample * self.sample_time, previous_mode, commands, measurements
+                    first_sample_time + sample * self.sample_time, previous_mode, commands, measurements
                 )
                 previous_mode = commands.mode
         self.motor_speed_reference = commands.motor_speed_reference

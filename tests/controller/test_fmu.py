@@ -161,7 +161,24 @@ def test_whole_multiples_of_the_sample_time(controller, capfd):
     assert multiple.step(0.0, measurements, 5e-3) == 0
     assert multiple.outputs() == single.outputs()
     assert multiple.step(5e-3, measurements, 1.5e-3) == 2  # fmi2Discard, with a message
-    assert "not a whole multiple of the sample time" in capfd.readouterr().out
+    assert "neither a whole multiple nor a whole fraction of the sample time" in capfd.readouterr().out
+
+
+def test_whole_fractions_of_the_sample_time_sample_every_other_step(controller):
+    """Stepped at 0.5 ms the 1 ms controller samples at t = 0, 1, 2 ms and holds its commands in between."""
+    every_millisecond, every_half = controller("every-ms"), controller("every-half-ms")
+    every_millisecond.start()
+    every_half.start()
+    held = []
+    for k in range(10):
+        measurements = scripted(k)
+        every_millisecond.step(k * 1e-3, measurements)
+        assert every_half.step(k * 1e-3, measurements, 0.5e-3) == 0
+        sampled = every_half.outputs()
+        assert every_half.step(k * 1e-3 + 0.5e-3, scripted(k + 1), 0.5e-3) == 0  # between samples: held
+        held.append(every_half.outputs() == sampled)
+        assert sampled == every_millisecond.outputs()
+    assert all(held)
 
 
 def test_nan_measurement_is_refused(controller, capfd):
