@@ -93,8 +93,8 @@ def test_oil_volume_balance_through_the_closing_transient():
     """Just closed: the pilot volume still at p_A empties through the 3/2 valve within milliseconds.
 
     Its capacitance changes tenfold within a sub-step (the entrained air, eq 4.26); a second-order method
-    with pressure states conserves the oil there only to its truncation error: measured 5.5e-9 of the total
-    volume (holding: 1e-12). The bound asserted here is 1e-8; the measured value is in docs/hydraulics.md.
+    with pressure states conserves the oil there only to its truncation error, which the integrator's error
+    control keeps small: measured 3.9e-10 of the total volume (holding: 1e-12), against the 1e-9 asked.
     """
     parameters = parameter_array()
     start = InitialState(
@@ -110,7 +110,7 @@ def test_oil_volume_balance_through_the_closing_transient():
     imbalance = largest_imbalance(model, parameters, 2000)
     assert model.state[circuit.PRESSURE_PILOT] < 4 * BAR
     print(f"closing: largest imbalance {imbalance:.3e} m^3 of {total_oil_volume(parameters):.3e} m^3")
-    assert imbalance <= 1e-8 * total_oil_volume(parameters)
+    assert imbalance <= 1e-9 * total_oil_volume(parameters)
 
 
 def test_steady_pump_leakage_at_75_bar_is_the_laminar_law():

@@ -45,8 +45,8 @@ _RELATIVE_TOLERANCE = 1.0e-9
 _SPOOL_TOLERANCE = 1.0e-10
 _MAXIMUM_SPLITS = 10
 # local error tolerance that makes a sub-step split in two (a valve opening or closing inside it)
-_PRESSURE_ERROR_TOLERANCE = 2.0e2  # [Pa], 0.002 bar
-_RELATIVE_ERROR_TOLERANCE = 1.0e-4
+_PRESSURE_ERROR_TOLERANCE = 20.0  # [Pa], 0.0002 bar
+_RELATIVE_ERROR_TOLERANCE = 1.0e-5
 _SPOOL_ERROR_TOLERANCE = 1.0e-3
 _JACOBIAN_REFRESHES = 2
 
