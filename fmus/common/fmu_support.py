@@ -53,14 +53,18 @@ __all__ = ["CraneFmu", "ModelError", "samples_in_step"]
 _STATE_FORMAT = "crane-fmu-state/1"
 
 
+SAMPLE_INSTANT_TOLERANCE = 1e-6  # in sample times
+
+
 def samples_in_step(current_time: float, step_size: float, sample_time: float) -> int:
     """How many sample instants k * sample_time lie in [current_time, current_time + step_size).
 
     A 1 ms controller stepped at 0.5 ms samples in every other step (1, 0, 1, 0, ...); stepped at 5 ms it
-    takes 5 samples a step. Times within 1e-9 of a sample time count as on it.
+    takes 5 samples a step. Times within a millionth of a sample time of a sample instant count as on it:
+    hosts that accumulate time (t += h, as ecos does) drift from k h by about 1e-11 s over 10^4 steps.
     """
-    first = math.ceil(current_time / sample_time - 1e-9)
-    after = math.ceil((current_time + step_size) / sample_time - 1e-9)
+    first = math.ceil(current_time / sample_time - SAMPLE_INSTANT_TOLERANCE)
+    after = math.ceil((current_time + step_size) / sample_time - SAMPLE_INSTANT_TOLERANCE)
     return after - first
 
 

@@ -300,7 +300,7 @@ class CraneController(CraneFmu):
         samples = samples_in_step(current_time, step_size, self.sample_time)
         if samples == 0:  # a step shorter than the sample time: the commands are held
             return
-        first_sample_time = math.ceil(current_time / self.sample_time - 1e-9) * self.sample_time
+        first_sample_time = math.ceil(current_time / self.sample_time - 1e-6) * self.sample_time
         for sample in range(samples):
             commands = supervisor.step(measurements)
             if commands.mode != previous_mode:

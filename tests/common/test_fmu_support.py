@@ -147,3 +147,19 @@ def test_setting_an_output_is_ignored_and_refuses_the_next_step(probe, capfd):
     assert instance.step(1e-3, u=1.0) == FMI_DISCARD
     assert "y is not a Real input or parameter" in capfd.readouterr().out
     assert instance.step(1e-3, u=1.0) == FMI_OK  # the refusal concerned one step only
+
+
+def test_samples_in_step_with_exact_and_accumulated_time():
+    """A 1 ms sampler: one sample a 1 ms step, 1-0-1-0 at 0.5 ms, five at 5 ms; also with time accumulated
+    as t += h (ecos), which drifts from k h by about 1e-11 s over 2e4 steps."""
+    from crane_controller.fmu_support import samples_in_step
+
+    assert [samples_in_step(k * 1e-3, 1e-3, 1e-3) for k in range(5)] == [1] * 5
+    assert [samples_in_step(k * 0.5e-3, 0.5e-3, 1e-3) for k in range(6)] == [1, 0, 1, 0, 1, 0]
+    assert samples_in_step(0.0, 5e-3, 1e-3) == 5
+    time, counts = 0.0, []
+    for _ in range(20000):
+        counts.append(samples_in_step(time, 1e-3, 1e-3))
+        time += 1e-3
+    assert abs(time - 20.0) > 1e-12  # the accumulated time has drifted
+    assert counts == [1] * 20000
