@@ -115,7 +115,7 @@ def report(scenario: Scenario, result: SimulationResult, metrics: dict[str, floa
         "",
         "| figure of merit | value |",
         "|---|---|",
-        *(f"| {label} | {value} |" for label, value in metrics_table(metrics)),
+        *(f"| {label.replace('|', chr(92) + '|')} | {value} |" for label, value in metrics_table(metrics)),
         "",
         "Parameters: " + ", ".join(f"`{key} = {value}`" for key, value in summary["parameters"].items()),
         "",
