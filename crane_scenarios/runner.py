@@ -99,6 +99,11 @@ def metrics_table(metrics: dict[str, float | None]) -> list[tuple[str, str]]:
     return rows
 
 
+def _escape_pipes(text: str) -> str:
+    """Markdown table cells cannot hold a bare |."""
+    return text.replace("|", r"\|")
+
+
 def report(scenario: Scenario, result: SimulationResult, metrics: dict[str, float | None]) -> str:
     """A short Markdown report: what was run, the figures of merit, the figures."""
     summary = result.summary
@@ -115,7 +120,7 @@ def report(scenario: Scenario, result: SimulationResult, metrics: dict[str, floa
         "",
         "| figure of merit | value |",
         "|---|---|",
-        *(f"| {label.replace('|', chr(92) + '|')} | {value} |" for label, value in metrics_table(metrics)),
+        *(f"| {_escape_pipes(label)} | {value} |" for label, value in metrics_table(metrics)),
         "",
         "Parameters: " + ", ".join(f"`{key} = {value}`" for key, value in summary["parameters"].items()),
         "",
