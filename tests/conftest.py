@@ -59,6 +59,22 @@ def crane_fmu(build_script: ModuleType, tmp_path_factory: pytest.TempPathFactory
     return get
 
 
+@pytest.fixture
+def open_fmu():
+    """``open_fmu(fmu, name, unzipped=None, kind=FmuInstance)``: an instance closed after the test."""
+    from tests.fmi_host import FmuInstance
+
+    opened: list[FmuInstance] = []
+
+    def open_instance(fmu: Path, name: str, unzipped: str | None = None, kind: type = FmuInstance):
+        opened.append(kind(fmu, name, unzipped))
+        return opened[-1]
+
+    yield open_instance
+    for instance in opened:
+        instance.close()
+
+
 _exit_status: list[int] = []
 
 

@@ -15,7 +15,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from tests.fmi_host import FMI_DISCARD, FMI_OK, FmuInstance
+from tests.fmi_host import FMI_DISCARD, FMI_OK
 
 HERE = Path(__file__).resolve().parent
 
@@ -29,16 +29,8 @@ def probe_fmu(build_script, tmp_path_factory) -> Path:
 
 
 @pytest.fixture
-def probe(probe_fmu):
-    instances = []
-
-    def make(name: str = "probe") -> FmuInstance:
-        instances.append(FmuInstance(probe_fmu, name))
-        return instances[-1]
-
-    yield make
-    for instance in instances:
-        instance.close()
+def probe(probe_fmu, open_fmu):
+    return lambda name="probe": open_fmu(probe_fmu, name)
 
 
 def test_model_description_is_valid_and_states_units_ranges_and_capabilities(probe_fmu):

@@ -53,16 +53,8 @@ class Controller(FmuInstance):
 
 
 @pytest.fixture
-def controller(controller_fmu, unzipped):
-    instances = []
-
-    def make(name: str = "controller") -> Controller:
-        instances.append(Controller(controller_fmu, name, unzipped))
-        return instances[-1]
-
-    yield make
-    for instance in instances:
-        instance.close()
+def controller(controller_fmu, unzipped, open_fmu):
+    return lambda name="controller": open_fmu(controller_fmu, name, unzipped, Controller)
 
 
 def scripted(k: int) -> Measurements:

@@ -56,16 +56,8 @@ def unzipped(hydraulics_fmu) -> str:
 
 
 @pytest.fixture
-def instance(hydraulics_fmu, unzipped):
-    made: list[FmuInstance] = []
-
-    def make(name: str = "hydraulics") -> FmuInstance:
-        made.append(FmuInstance(hydraulics_fmu, name, unzipped))
-        return made[-1]
-
-    yield make
-    for fmu in made:
-        fmu.close()
+def instance(hydraulics_fmu, unzipped, open_fmu):
+    return lambda name="hydraulics": open_fmu(hydraulics_fmu, name, unzipped)
 
 
 def schedule(k: int) -> tuple[float, bool, float, float]:

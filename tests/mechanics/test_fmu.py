@@ -52,16 +52,8 @@ class Mechanics(FmuInstance):
 
 
 @pytest.fixture
-def mechanics(mechanics_fmu, unzipped):
-    instances: list[Mechanics] = []
-
-    def make(name: str = "mechanics") -> Mechanics:
-        instances.append(Mechanics(mechanics_fmu, name, unzipped))
-        return instances[-1]
-
-    yield make
-    for instance in instances:
-        instance.close()
+def mechanics(mechanics_fmu, unzipped, open_fmu):
+    return lambda name="mechanics": open_fmu(mechanics_fmu, name, unzipped, Mechanics)
 
 
 def force_history(time: float, holding: float) -> float:
