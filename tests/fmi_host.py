@@ -35,27 +35,14 @@ class FmuInstance:
         """Set variables by name, each with the FMI function of its type."""
         for name, value in values.items():
             variable = self.variables[name]
-            setter = {
-                "Real": self.fmu.setReal,
-                "Integer": self.fmu.setInteger,
-                "Boolean": self.fmu.setBoolean,
-                "String": self.fmu.setString,
-            }[variable.type]
-            setter([variable.valueReference], [value])
+            getattr(self.fmu, f"set{variable.type}")([variable.valueReference], [value])
 
     def get(self, *names: str) -> list:
         """Values of variables by name."""
-        values = []
-        for name in names:
-            variable = self.variables[name]
-            getter = {
-                "Real": self.fmu.getReal,
-                "Integer": self.fmu.getInteger,
-                "Boolean": self.fmu.getBoolean,
-                "String": self.fmu.getString,
-            }[variable.type]
-            values.append(getter([variable.valueReference])[0])
-        return values
+        return [
+            getattr(self.fmu, f"get{self.variables[name].type}")([self.variables[name].valueReference])[0]
+            for name in names
+        ]
 
     def start(self, **values: float | int | bool | str) -> None:
         """Enter initialisation mode, set start values, exit initialisation mode."""
