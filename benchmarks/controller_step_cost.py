@@ -13,13 +13,14 @@ and the HPPF all work. Nothing is asserted: the numbers depend on the machine an
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import math
 import os
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from fmu_timing import load_build_script, open_fmu
 
 ROOT = Path(__file__).resolve().parent.parent
 WORK = ROOT / "build" / "benchmarks"
@@ -59,32 +60,6 @@ class ControllerBenchmarkEmpty(Fmi2Slave):
     def do_step(self, current_time, step_size):
         return True
 '''
-
-
-def load_build_script():
-    spec = importlib.util.spec_from_file_location("crane_build_script", ROOT / "build.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def open_fmu(fmu: Path, folder: Path, name: str):
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    description = read_model_description(str(fmu))
-    unzipped = extract(str(fmu), unzipdir=str(folder))
-    slave = FMU2Slave(
-        guid=description.guid,
-        unzipDirectory=unzipped,
-        modelIdentifier=description.coSimulation.modelIdentifier,
-        instanceName=name,
-    )
-    slave.instantiate()
-    slave.setupExperiment(startTime=0.0)
-    slave.enterInitializationMode()
-    slave.exitInitializationMode()
-    return slave, {v.name: v.valueReference for v in description.modelVariables}
 
 
 def measurements(steps: int):

@@ -17,14 +17,14 @@ folders under build/benchmarks/.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import math
 import os
-import shutil
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from fmu_timing import load_build_script, open_fmu
 
 ROOT = Path(__file__).resolve().parent.parent
 WORK = ROOT / "build" / "benchmarks"
@@ -50,35 +50,6 @@ class MechanicsBenchmarkEmpty(Fmi2Slave):
     def do_step(self, current_time, step_size):
         return True
 '''
-
-
-def load_build_script():
-    spec = importlib.util.spec_from_file_location("crane_build_script", ROOT / "build.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def open_fmu(fmu: Path, folder: Path, name: str):
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    if folder.exists():
-        shutil.rmtree(folder / "binaries", ignore_errors=True)
-    extract(str(fmu), unzipdir=str(folder))
-    description = read_model_description(str(fmu))
-    references = {v.name: v.valueReference for v in description.modelVariables}
-    slave = FMU2Slave(
-        guid=description.guid,
-        unzipDirectory=str(folder),
-        modelIdentifier=description.coSimulation.modelIdentifier,
-        instanceName=name,
-    )
-    slave.instantiate()
-    slave.setupExperiment(startTime=0.0)
-    slave.enterInitializationMode()
-    slave.exitInitializationMode()
-    return slave, references
 
 
 def time_steps(slave, input_reference: int, output_references: list[int], forces: list[float]) -> float:

@@ -32,6 +32,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from fmu_timing import load_build_script  # noqa: E402
+
 from master.algorithm import FixedStepAlgorithm  # noqa: E402
 from master.observer import Recorder  # noqa: E402
 from master.ssp_writer import connectors_of_fmu, system_structure_xml, write_ssp  # noqa: E402
@@ -122,12 +124,7 @@ def timed_loop(system_file: Path, parameters: dict[str, str], steps: int) -> dic
 
 def empty_twin(system_file: Path, folder: Path) -> Path:
     """An .ssp with, for each component, an empty FMU with the same variables, and the same connections."""
-    sys.path.insert(0, str(ROOT))
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("crane_build_script", ROOT / "build.py")
-    build_script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(build_script)
+    build_script = load_build_script()
     structure = load_system_structure(system_file)
     resources, components, connectors = {}, {}, {}
     extracted = folder / "originals"
