@@ -15,6 +15,7 @@ number, never accumulated, so that a run is reproducible bit for bit and matches
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -25,6 +26,14 @@ from master.slave import FmuCallError
 from master.system import Member, System
 
 COUPLINGS = ("gauss-seidel", "jacobi")
+
+
+def check_options(step_size: float, coupling: str, file: str | None = None) -> None:
+    """Refuse a step size that is not positive and finite, or an unknown coupling (before any FMU loads)."""
+    if coupling not in COUPLINGS:
+        raise MasterError(f"unknown coupling {coupling!r}; choose one of {', '.join(COUPLINGS)}", file=file)
+    if not (step_size > 0.0 and math.isfinite(step_size)):
+        raise MasterError(f"the step size must be positive and finite, not {step_size!r} s", file=file)
 
 
 class StepFailure(Exception):
@@ -43,10 +52,7 @@ class FixedStepAlgorithm:
     def __init__(
         self, system: System, step_size: float, coupling: str, order: list[str] | None = None
     ) -> None:
-        if coupling not in COUPLINGS:
-            raise MasterError(f"unknown coupling {coupling!r}; choose one of {', '.join(COUPLINGS)}")
-        if not (step_size > 0.0 and np.isfinite(step_size)):
-            raise MasterError(f"the step size must be positive and finite, not {step_size!r} s")
+        check_options(step_size, coupling, system.file)
         names = [c.name for c in system.structure.components]
         if order is not None:
             unknown = [n for n in order if n not in names]

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from master.algorithm import FixedStepAlgorithm, StepFailure
+from master.algorithm import FixedStepAlgorithm, StepFailure, check_options
 from master.errors import MasterError
 from master.observer import Column, Recorder, write_json
 from master.system import System
@@ -88,10 +88,7 @@ def simulate(
             f"the stop time must be a finite number after the start time {start_time} s, not {stop_time!r}",
             file=str(structure.file),
         )
-    if not (step_size > 0.0 and math.isfinite(step_size)):
-        raise MasterError(
-            f"the step size must be positive and finite, not {step_size!r} s", file=str(structure.file)
-        )
+    check_options(step_size, coupling, str(structure.file))
     steps = math.floor((stop_time - start_time) / step_size + 1e-9)
     if steps < 1:
         raise MasterError(
