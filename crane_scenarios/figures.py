@@ -2,15 +2,12 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from crane_scenarios.metrics import reopening_index
-
-RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
+from crane_scenarios.metrics import RPM_PER_RAD_S, reopening_index
 
 
 def scenario_figures(column: Callable[[str], np.ndarray], title: str, out: Path) -> list[Path]:
