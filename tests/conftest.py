@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import subprocess
 import sys
 from pathlib import Path
 from types import ModuleType
@@ -73,6 +74,25 @@ def open_fmu():
     yield open_instance
     for instance in opened:
         instance.close()
+
+
+@pytest.fixture
+def run_cli():
+    """Run ``python -m master ...`` as a user would; return the completed process (text output)."""
+
+    def run(*arguments: str, timeout: float = 120) -> subprocess.CompletedProcess:
+        environment = dict(os.environ)
+        return subprocess.run(
+            [sys.executable, "-m", "master", *map(str, arguments)],
+            cwd=ROOT,
+            env=environment,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+            check=False,
+        )
+
+    return run
 
 
 _exit_status: list[int] = []

@@ -1,11 +1,8 @@
-"""Fixtures for the master's tests: small pythonfmu FMUs built once per session, and a CLI runner."""
+"""Fixtures for the master's tests: small pythonfmu FMUs built once per session, and system files."""
 
 from __future__ import annotations
 
-import os
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -42,22 +39,3 @@ def write_system(tmp_path):
         return path
 
     return write
-
-
-@pytest.fixture
-def run_cli(tmp_path):
-    """Run ``python -m master ...`` as a user would; return the completed process (text output)."""
-
-    def run(*arguments: str, timeout: float = 120) -> subprocess.CompletedProcess:
-        environment = dict(os.environ)
-        return subprocess.run(
-            [sys.executable, "-m", "master", *map(str, arguments)],
-            cwd=ROOT,
-            env=environment,
-            capture_output=True,
-            text=True,
-            timeout=timeout,
-            check=False,
-        )
-
-    return run

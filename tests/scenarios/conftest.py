@@ -31,26 +31,12 @@ def scenario_run(crane_system):
 
 
 @pytest.fixture
-def run_cli_main(crane_system):
+def run_cli_main(crane_system, run_cli):
     """Run ``python -m master ARGS``; a ``run`` gets the session's crane system with --system."""
-    import os
-    import subprocess
-    import sys
-    from pathlib import Path
 
-    root = Path(__file__).resolve().parents[2]
-
-    def run(*arguments: str) -> subprocess.CompletedProcess:
+    def run(*arguments: str):
         if arguments[0] == "run":
             arguments = (*arguments, "--system", str(crane_system))
-        return subprocess.run(
-            [sys.executable, "-m", "master", *arguments],
-            cwd=root,
-            env=dict(os.environ),
-            capture_output=True,
-            text=True,
-            timeout=300,
-            check=False,
-        )
+        return run_cli(*arguments, timeout=300)
 
     return run
