@@ -24,6 +24,7 @@ import numpy as np
 
 from master.algorithm import FixedStepAlgorithm, StepFailure, check_options
 from master.errors import MasterError
+from master.interrupts import DeferredInterrupt
 from master.observer import Column, Recorder, write_json
 from master.system import System
 from master.system_structure import load_system_structure
@@ -99,43 +100,50 @@ def simulate(
     texts = {key: _as_text(value) for key, value in (parameters or {}).items()}
     overrides = {key: Path(value) for key, value in (fmu or {}).items()}
 
-    load_started = time.perf_counter()
-    running = System(structure, overrides, texts, record, echo_log=echo_log)
-    warnings = list(running.warnings)
+    interrupts = DeferredInterrupt()  # signals are taken between steps, never inside an FMU
+    interrupts.start()
     try:
-        algorithm = FixedStepAlgorithm(running, step_size, coupling, order)
-    except BaseException:
-        running.free()
-        raise
-    status, error, failure_time = "completed", None, None
-    recorder = Recorder(running.columns, steps)
-    timer = None
-    bar = None
-    loop_started = time.perf_counter()
-    try:
-        algorithm.initialize(start_time, start_time + steps * step_size)
-        algorithm.prepare_recording(recorder)
-        bar = _progress_bar(steps, progress)
-        if on_start is not None:
-            on_start(
-                f"simulating {structure.file}: {len(structure.components)} components, {start_time:g} to "
-                f"{start_time + steps * step_size:g} s in {steps} steps of {step_size:g} s ({coupling})"
-            )
+        load_started = time.perf_counter()
+        running = System(structure, overrides, texts, record, echo_log=echo_log)
+        warnings = list(running.warnings)
+        try:
+            algorithm = FixedStepAlgorithm(running, step_size, coupling, order)
+            interrupts.check()  # a signal while the FMUs loaded
+        except BaseException:
+            running.free()
+            raise
+        status, error, failure_time = "completed", None, None
+        recorder = Recorder(running.columns, steps)
+        timer = None
+        bar = None
         loop_started = time.perf_counter()
-        timer = RealTimeTimer(start_time, wall_start=loop_started) if realtime else None
-        after_step = _after_step_hook(bar, timer)
-        algorithm.run(recorder, start_time, steps, after_step)
-    except StepFailure as failure:
-        status, error, failure_time = "failed", failure.error, failure.time
-    except MasterError as failure:
-        status, error = "failed", failure
-    except KeyboardInterrupt:
-        status = "interrupted"
+        try:
+            algorithm.initialize(start_time, start_time + steps * step_size)
+            algorithm.prepare_recording(recorder)
+            bar = _progress_bar(steps, progress)
+            if on_start is not None:
+                on_start(
+                    f"simulating {structure.file}: {len(structure.components)} components, {start_time:g} to "
+                    f"{start_time + steps * step_size:g} s in {steps} steps of {step_size:g} s ({coupling})"
+                )
+            loop_started = time.perf_counter()
+            timer = RealTimeTimer(start_time, wall_start=loop_started) if realtime else None
+            interrupts.check()
+            after_step = _after_step_hook(bar, timer, interrupts)
+            algorithm.run(recorder, start_time, steps, after_step)
+        except StepFailure as failure:
+            status, error, failure_time = "failed", failure.error, failure.time
+        except MasterError as failure:
+            status, error = "failed", failure
+        except KeyboardInterrupt:
+            status = "interrupted"
+        finally:
+            loop_wall = time.perf_counter() - loop_started
+            if bar is not None:
+                bar.close()
+            running.free()
     finally:
-        loop_wall = time.perf_counter() - loop_started
-        if bar is not None:
-            bar.close()
-        running.free()
+        interrupts.stop()
     total_wall = time.perf_counter() - load_started
 
     completed_steps = max(recorder.rows - 1, 0)
@@ -211,11 +219,9 @@ def _progress_bar(steps: int, progress: bool | None):
     )
 
 
-def _after_step_hook(bar, timer: RealTimeTimer | None):
-    if bar is None and timer is None:
-        return None
-
+def _after_step_hook(bar, timer: RealTimeTimer | None, interrupts: DeferredInterrupt):
     def after_step(step: int, simulated_time: float) -> None:
+        interrupts.check()
         if timer is not None:
             timer.wait_until(simulated_time)
         if bar is not None and step % PROGRESS_UPDATE_STEPS == 0:
