@@ -130,3 +130,25 @@ def test_rest_state_stays_at_rest(pocv_open):
         model.step(1e-3, speed, pocv_open, POSITION, 0.0)
     assert model.output("cylinder_force") == pytest.approx(force, abs=1e-3)
     np.testing.assert_allclose(model.state[:6], state[:6], rtol=0, atol=1.0)
+
+
+@pytest.mark.parametrize("multiplier", [0.0, 1.25, 3.0, 6.35, 10.0])
+def test_rest_state_exists_and_holds_over_the_whole_leakage_range(multiplier):
+    """pump_leakage_multiplier spans 0-10 (the rig measured 1.25x-6.35x, Table 5.1); the rest state with the
+    POCVs open must exist over all of it (an example sweep found no rest state from 3x up) and stay at rest.
+
+    The motor replaces the leakage, which is laminar (proportional to the pressure difference): at the same
+    pressures the compensating speed is the multiplier times the 1x speed, to within the slight pressure
+    shift the larger leakage flow brings."""
+    force = 23369.78  # the benchmark's start: the boom at -0.3 rad
+    overrides = {"pump_leakage_multiplier": multiplier}
+    parameters = parameter_array(overrides)
+    state = equilibrium_state(parameters, force, POSITION, 3 * BAR, pocv_open=True)
+    nominal = equilibrium_state(parameter_array(), force, POSITION, 3 * BAR, pocv_open=True)
+    assert state[MOTOR_SPEED] == pytest.approx(multiplier * nominal[MOTOR_SPEED], rel=1e-3, abs=1e-12)
+    model = HydraulicsModel(overrides, initial=state)
+    assert model.output("cylinder_force") == pytest.approx(force, rel=1e-12)
+    for _ in range(1000):
+        model.step(1e-3, state[MOTOR_SPEED], True, POSITION, 0.0)
+    assert model.output("cylinder_force") == pytest.approx(force, abs=1e-3)
+    np.testing.assert_allclose(model.state[:6], state[:6], rtol=0, atol=1.0)  # [Pa] after 1 s

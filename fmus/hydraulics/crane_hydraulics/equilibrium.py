@@ -20,7 +20,11 @@ from .circuit import STATE_COUNT
 from .parameters import PISTON_AREA, PUMP_DISPLACEMENT, PUMP_VOLUMETRIC_EFFICIENCY, ROD_SIDE_AREA
 from .simulation import MOTOR_ACCELERATION, MOTOR_SPEED, STATE_SIZE
 
-__all__ = ["equilibrium_state"]
+__all__ = ["REST_IMBALANCE_TOLERANCE", "equilibrium_state"]
+
+# [rad/s] the largest net inflow of a pump line at rest, as the motor speed that would deliver it (the
+# leakage-compensating speed is about 1 rad/s per unit of pump_leakage_multiplier)
+REST_IMBALANCE_TOLERANCE = 1.0e-9
 
 
 def _derivative(y: np.ndarray, speed: float, position: float, command: float, parameters: np.ndarray):
@@ -92,8 +96,15 @@ def equilibrium_state(
     solution, _, converged, message = fsolve(
         residual, np.array([0.0, leakage / scale]), full_output=True, xtol=1e-13
     )
-    if converged != 1:
-        raise RuntimeError(f"no rest state found for cylinder_force = {cylinder_force!r} N: {message}")
+    # fsolve's own verdict is about its step (xtol): it says "not making good progress" when rounding stops
+    # an already balanced solution from moving further (with three times the pump leakage, say); the flow
+    # balance itself is what must hold
+    imbalance = float(np.max(np.abs(residual(solution))))
+    if not (converged == 1 or imbalance <= REST_IMBALANCE_TOLERANCE):
+        raise RuntimeError(
+            f"no rest state found for cylinder_force = {cylinder_force!r} N: the pump lines' flows stay "
+            f"unbalanced by {imbalance:.3g} rad/s of motor speed ({message.strip()})"
+        )
     pressure_B, speed = solution[0] + accumulator_pressure, solution[1]
 
     # polish the B pressure, whose balance is very flat (the orifice passes only the external leakage)
