@@ -46,6 +46,9 @@ class StepFailure(Exception):
         super().__init__(str(error))
 
 
+_SLICES_PER_BUFFER = 4  # more runs than this in one buffer: one gather-scatter instead
+
+
 class FixedStepAlgorithm:
     """Steps a :class:`System` with a fixed communication step and records each communication point."""
 
@@ -68,7 +71,8 @@ class FixedStepAlgorithm:
         self.step_size = step_size
         self.coupling = coupling
         self.order: list[Member] = [system.members[n] for n in names]
-        self._recording: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self._recorded_slices: list[tuple[np.ndarray, slice]] = []
+        self._recorded_scatters: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self.warnings: list[str] = self._loop_warnings() if coupling == "gauss-seidel" else []
 
     def _loop_warnings(self) -> list[str]:
@@ -143,8 +147,12 @@ class FixedStepAlgorithm:
             ) from error
 
     def prepare_recording(self, recorder: Recorder) -> None:
+        """Plan :meth:`record`: each run of outputs that lie side by side both in a buffer and in the
+        recorded columns (usually a buffer's whole Real outputs) is one slice copy; a buffer recorded in
+        scattered pieces is one gather-scatter."""
         position = {(c.component, c.variable): i + 1 for i, c in enumerate(recorder.columns)}
-        self._recording = []
+        self._recorded_slices = []
+        self._recorded_scatters = []
         for member in self.order:
             for buffer in member.outputs.values():
                 pairs = [
@@ -152,14 +160,28 @@ class FixedStepAlgorithm:
                     for i, name in enumerate(buffer.names)
                     if (member.name, name) in position
                 ]
-                if pairs:
+                runs: list[list[tuple[int, int]]] = []
+                for index, column in pairs:
+                    if runs and runs[-1][-1] == (index - 1, column - 1):
+                        runs[-1].append((index, column))
+                    else:
+                        runs.append([(index, column)])
+                if len(runs) <= _SLICES_PER_BUFFER:
+                    for run in runs:
+                        (index, column), length = run[0], len(run)
+                        self._recorded_slices.append(
+                            (buffer.view[index : index + length], slice(column, column + length))
+                        )
+                else:
                     indices, columns = (np.array(p) for p in zip(*pairs, strict=True))
-                    self._recording.append((buffer.view, indices, columns))
+                    self._recorded_scatters.append((buffer.view, indices, columns))
 
     def record(self, recorder: Recorder, time: float) -> None:
         row = recorder.data[recorder.rows]
         row[0] = time
-        for view, indices, columns in self._recording:
+        for values, columns in self._recorded_slices:
+            row[columns] = values
+        for view, indices, columns in self._recorded_scatters:
             row[columns] = view[indices]
         recorder.rows += 1
 

@@ -2,8 +2,11 @@
 
 fmpy loads the shared library and binds the FMI functions (``fmpy.fmi2.FMU2Slave``). For the per-step calls
 (``fmi2SetReal``, ``fmi2DoStep``, ``fmi2GetReal`` and their Integer and Boolean twins) this class calls the
-bound C functions directly with ctypes arrays allocated once, so the step loop allocates nothing; fmpy's
-convenience methods build new arrays and lists on every call.
+C functions directly with ctypes arrays allocated once, so the step loop allocates nothing; fmpy's
+convenience methods build new arrays and lists on every call. Those per-step functions are taken from the
+library without ``argtypes`` and called with arguments that already are ctypes objects of the prototype's
+C types (the instance pointer, the sizes, the two times of doStep): ctypes then converts nothing, which
+saves about 0.6 us a call (a fifth of a pythonfmu get or set).
 
 The FMU's log messages are kept (the last 200 per instance) so that an error can quote them.
 """
@@ -78,6 +81,11 @@ class ExchangeBuffer:
         self.view = np.frombuffer(self.values, dtype=_NUMPY[type_name])[: self.size]
         self.setter = None  # fmi2Set<type> and fmi2Get<type> of the FMU, set by FmuSlave.buffer
         self.getter = None
+        self.count = ctypes.c_size_t(self.size)  # the size_t argument, converted once
+        # Integer and Boolean inputs seldom change: their set is skipped while the values equal the ones
+        # last set (an FMU input keeps its value until it is set again); None forces the next set
+        self.skips_unchanged = type_name != "Real"
+        self.last_set: bytes | None = None
 
 
 class FmuSlave:
@@ -133,8 +141,10 @@ class FmuSlave:
                 f"the FMU's binary cannot be loaded: {error}", file=source_label, component=component
             ) from error
         self._functions = self._fmu._functions
-        self._do_step = self._functions["fmi2DoStep"]
+        self._do_step = _unconverted(self._fmu, "fmi2DoStep")
+        self._step_arguments = (ctypes.c_double(), ctypes.c_double(), ctypes.c_int(FMI2_TRUE))
         self._handle = None
+        self._instance = ctypes.c_void_p()  # the fmi2Component, as the per-step calls pass it
         self._state = "loaded"
         self.can_handle_variable_step = bool(md.coSimulation.canHandleVariableCommunicationStepSize)
 
@@ -154,8 +164,8 @@ class FmuSlave:
     def buffer(self, names: list[str], type_name: str) -> ExchangeBuffer:
         buffer = ExchangeBuffer(type_name, names, [self.variables[n].value_reference for n in names])
         # the bound C functions, looked up once: the step loop then calls them directly
-        buffer.setter = self._functions[f"fmi2Set{type_name}"]
-        buffer.getter = self._functions[f"fmi2Get{type_name}"]
+        buffer.setter = _unconverted(self._fmu, f"fmi2Set{type_name}")
+        buffer.getter = _unconverted(self._fmu, f"fmi2Get{type_name}")
         return buffer
 
     # --------------------------------------------------------------------------------------------------------
@@ -202,6 +212,7 @@ class FmuSlave:
                 f"fmi2Instantiate failed ({log})", file=self.source_label, component=self.component
             )
         self._fmu.component = self._handle
+        self._instance.value = self._handle
         self._state = "instantiated"
 
     def setup_experiment(self, start_time: float, stop_time: float) -> None:
@@ -216,13 +227,20 @@ class FmuSlave:
 
     def set_values(self, buffer: ExchangeBuffer) -> None:
         if buffer.size:
-            status = buffer.setter(self._handle, buffer.value_references, buffer.size, buffer.values)
+            if buffer.skips_unchanged:
+                values = bytes(buffer.values)
+                if values == buffer.last_set:
+                    return
+                buffer.last_set = None  # unknown until the set succeeded
+            status = buffer.setter(self._instance, buffer.value_references, buffer.count, buffer.values)
             if status > 1:
                 self._check(f"fmi2Set{buffer.type_name}", status)
+            if buffer.skips_unchanged:
+                buffer.last_set = values
 
     def get_values(self, buffer: ExchangeBuffer) -> None:
         if buffer.size:
-            status = buffer.getter(self._handle, buffer.value_references, buffer.size, buffer.values)
+            status = buffer.getter(self._instance, buffer.value_references, buffer.count, buffer.values)
             if status > 1:
                 self._check(f"fmi2Get{buffer.type_name}", status)
 
@@ -232,7 +250,10 @@ class FmuSlave:
         self._call("fmi2SetString", references, 1, values)
 
     def do_step(self, time: float, step_size: float) -> None:
-        status = self._do_step(self._handle, time, step_size, FMI2_TRUE)
+        current, step, no_rollback = self._step_arguments
+        current.value = time
+        step.value = step_size
+        status = self._do_step(self._instance, current, step, no_rollback)
         if status > 1:
             self._check("fmi2DoStep", status)
 
@@ -246,12 +267,21 @@ class FmuSlave:
         if self._handle is not None and self._state != "fatal":
             self._functions["fmi2FreeInstance"](self._handle)
         self._handle = None
+        self._instance.value = None
         if self._state != "freed":
             self._state = "freed"
             try:
                 self._fmu.freeLibrary()
             except Exception:
                 pass
+
+
+def _unconverted(fmu: FMU2Slave, function: str) -> ctypes._CFuncPtr:
+    """The FMI function ``function`` of the loaded library with no ``argtypes`` (each call must pass ctypes
+    objects of the C prototype's types) and an int result (fmi2Status)."""
+    pointer = fmu.dll[function]  # a new function object: fmpy's bound one keeps its argtypes
+    pointer.restype = ctypes.c_int
+    return pointer
 
 
 def _variable_named_by(error: Exception, model_description: Path) -> str | None:

@@ -68,6 +68,18 @@ _PLACEHOLDERS: dict[str, Any] = {"Real": math.nan, "Integer": 0, "Boolean": Fals
 
 
 SAMPLE_INSTANT_TOLERANCE = 1e-6  # in sample times
+_REMEMBERED_LISTS = 64  # value-reference lists remembered per type: a host uses a few, a fuzzer many
+
+
+def _list_reader(names: list[str]) -> Any:
+    """A function returning the list of ``instance.<name>`` for ``names``, in one C call."""
+    if not names:
+        return lambda instance: []
+    if len(names) == 1:
+        single = operator.attrgetter(names[0])
+        return lambda instance: [single(instance)]
+    several = operator.attrgetter(*names)
+    return lambda instance: list(several(instance))
 
 
 def samples_in_step(current_time: float, step_size: float, sample_time: float) -> int:
@@ -212,6 +224,13 @@ class CraneFmu(Fmi2Slave):
             "String": {},
         }
         self._fixed_parameters: set[int] = set()  # value references: not settable after initialisation
+        self._always_settable: dict[str, set[int]] = {"Real": set(), "Integer": set(), "Boolean": set()}
+        # value-reference lists a host gets or sets each step, each with its compiled reader or names
+        self._list_readers: dict[str, dict[tuple[int, ...], Any]] = {t: {} for t in self._readable}
+        self._list_writers: dict[str, dict[tuple[int, ...], tuple[str, ...]]] = {
+            t: {} for t in self._readable
+        }
+        self._outputs_after_step: tuple | None = None  # the outputs as the last good step left them
         self._parameter_names: list[str] = []
         self._variable_units: dict[str, str] = {}
         self._units: set[str] = set()
@@ -299,6 +318,8 @@ class CraneFmu(Fmi2Slave):
         self._readable[type_name][variable.value_reference] = operator.attrgetter(name)
         if causality in (Fmi2Causality.input, Fmi2Causality.parameter):
             self._settable[type_name][variable.value_reference] = name
+            if variability != Fmi2Variability.fixed and type_name in self._always_settable:
+                self._always_settable[type_name].add(variable.value_reference)
         if causality == Fmi2Causality.parameter:
             self._parameter_names.append(name)
             if variability == Fmi2Variability.fixed:
@@ -373,6 +394,7 @@ class CraneFmu(Fmi2Slave):
             return
         self._in_initialization_mode = False
         self._initialization_done = True
+        self._outputs_after_step = None
         problem = self._first_problem(self._checked_parameters) or self._first_problem(self._checked_inputs)
         if problem is None:
             self._prepare_step_checks()
@@ -409,16 +431,20 @@ class CraneFmu(Fmi2Slave):
         if problem is not None:
             return self._refuse(problem)
         self._accepted_step_size = step_size
-        saved_outputs = self._read_outputs(self)
+        saved_outputs = self._outputs_after_step
+        if saved_outputs is None:
+            saved_outputs = self._read_outputs(self)
         saved_state = self.checkpoint()
         try:
             self.advance(current_time, step_size)
-            problem = self._first_non_finite_output()
+            outputs = self._read_outputs(self)
+            problem = self._first_non_finite_output(outputs)
         except ModelError as error:
             problem = str(error)
         except Exception as error:  # an exception escaping here would be fmi2Fatal
             problem = f"step at t = {current_time!r} s failed: {type(error).__name__}: {error}"
         if problem is None:
+            self._outputs_after_step = outputs  # what the next step falls back to if it is refused
             return True
         for name, value in zip(self._output_names, saved_outputs, strict=True):
             setattr(self, name, value)
@@ -483,8 +509,8 @@ class CraneFmu(Fmi2Slave):
                 return problem
         return None
 
-    def _first_non_finite_output(self) -> str | None:
-        values = self._read_outputs(self)
+    def _first_non_finite_output(self, values: tuple) -> str | None:
+        """The message for the first output in ``values`` (read by ``_read_outputs``) that is not finite."""
         if math.isfinite(sum(values)):  # a third of the cost of testing each; an overflow tests each below
             return None
         for name, value in zip(self._output_names, values, strict=True):
@@ -493,10 +519,12 @@ class CraneFmu(Fmi2Slave):
         return None
 
     # ----------------------------------------------------------------------------------------------------
-    # Getting and setting values: one dictionary lookup a value instead of pythonfmu's type checks and
-    # closures (a fifth of the cost). A set of an output, a local or an unknown value reference, a set of a
-    # fixed parameter after initialisation and a get of an unknown value reference are not carried out and
-    # refuse the next step with a message: pythonfmu would turn an exception here into fmi2Fatal.
+    # Getting and setting values: a host passes the same few value-reference lists every step, so each list
+    # is checked once and remembered with its reader (one attrgetter call for the whole list) or, for inputs
+    # and tunable parameters, its names (one dict update) instead of pythonfmu's type checks and closures a
+    # value. A set of an output, a local or an unknown value reference, a set of a fixed parameter after
+    # initialisation and a get of an unknown value reference are not carried out and refuse the next step
+    # with a message: pythonfmu would turn an exception here into fmi2Fatal.
     # ----------------------------------------------------------------------------------------------------
     def _get(self, type_name: str, vrs: list[int]) -> list:
         if self._in_initialization_mode:
@@ -506,11 +534,16 @@ class CraneFmu(Fmi2Slave):
                 self.log(
                     f"initial outputs not computed yet: {type(error).__name__}: {error}", Fmi2Status.warning
                 )
+        key = tuple(vrs)
+        read = self._list_readers[type_name].get(key)
+        if read is not None:
+            return read(self)
         readers = self._readable[type_name]
-        try:
-            return [readers[vr](self) for vr in vrs]
-        except KeyError:
-            pass
+        if all(vr in readers for vr in vrs):
+            read = _list_reader([self.vars[vr].name for vr in vrs])
+            if len(self._list_readers[type_name]) < _REMEMBERED_LISTS:
+                self._list_readers[type_name][key] = read
+            return read(self)
         unknown = [vr for vr in vrs if vr not in readers]
         self._wrong_state(
             f"refused to get value references {unknown}: {self._not_a_variable(unknown, type_name)}; "
@@ -545,6 +578,14 @@ class CraneFmu(Fmi2Slave):
         return ", ".join(runs)
 
     def _set(self, type_name: str, vrs: list[int], values: list) -> None:
+        key = tuple(vrs)
+        known = self._list_writers[type_name].get(key)
+        if known is not None:  # inputs and tunable parameters: settable in every state
+            vars(self).update(zip(known, values, strict=True))
+            return
+        always = self._always_settable.get(type_name, ())
+        if all(vr in always for vr in vrs) and len(self._list_writers[type_name]) < _REMEMBERED_LISTS:
+            self._list_writers[type_name][key] = tuple(self._settable[type_name][vr] for vr in vrs)
         names = self._settable[type_name]
         for vr, value in zip(vrs, values, strict=True):
             name = names.get(vr)
@@ -651,6 +692,7 @@ class CraneFmu(Fmi2Slave):
         self._in_initialization_mode = self._in_initialization_mode and not self._initialization_done
         self._failed_permanently = failed
         self._pending_problem = None
+        self._outputs_after_step = None
         if self._initialized:
             self._prepare_step_checks()
 

@@ -139,6 +139,26 @@ def test_integer_and_boolean_connections(probe_fmus, write_system, run_cli, tmp_
     assert "1,1" in (out / "results.csv").read_text().splitlines()[2]  # integers written as integers
 
 
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_integer_and_boolean_inputs_that_hold_for_several_steps(
+    probe_fmus, write_system, run_cli, tmp_path, coupling
+):
+    """The master skips setting Integer and Boolean inputs while they keep their values: every change must
+    still arrive, in the step it is due."""
+    connections = [("source.stage", "sink.number"), ("source.held", "sink.switch")]
+    system = write_system({"source": probe_fmus["source"], "sink": probe_fmus["sink"]}, connections)
+    out = tmp_path / "out"
+    arguments = ["simulate", system, "--stop-time", "0.03", "--coupling", coupling, "--out", out]
+    assert run_cli(*arguments).returncode == EXIT_OK
+    header, values = read_results(out)
+    column = {name: values[:, i] for i, name in enumerate(header)}
+    count = np.arange(31)
+    seen = count if coupling == "gauss-seidel" else np.maximum(count - 1, 0)  # Jacobi: one step behind
+    np.testing.assert_array_equal(column["source.stage"], count // 4)
+    np.testing.assert_array_equal(column["sink.last_number"], seen // 4)
+    np.testing.assert_array_equal(column["sink.last_switch"], (seen // 3) % 2)
+
+
 @pytest.mark.parametrize(
     ("arguments", "expected"),
     [

@@ -1,9 +1,10 @@
 """A test FMU for the master: Real, Integer and Boolean outputs, and a failure on request.
 
-``signal = amplitude * sin(time)``, ``count`` = number of steps taken, ``flag`` = count is odd, and
-``echo = 2 * feedback`` (the input, as sampled at the start of the step). With ``fail_at_time`` set, the
-step that starts at or after that time fails: ``fail_mode`` 1 returns fmi2Discard with a logged message,
-2 raises (pythonfmu reports fmi2Fatal).
+``signal = amplitude * sin(time)``, ``count`` = number of steps taken, ``flag`` = count is odd, ``stage`` =
+count // 4 and ``held`` = count // 3 is odd (values that stay for a few steps), and ``echo = 2 * feedback``
+(the input, as sampled at the start of the step). With ``fail_at_time`` set, the step that starts at or
+after that time fails: ``fail_mode`` 1 returns fmi2Discard with a logged message, 2 raises (pythonfmu
+reports fmi2Fatal).
 """
 
 import math
@@ -25,6 +26,8 @@ class ProbeSource(Fmi2Slave):
         self.echo = 0.0
         self.count = 0
         self.flag = False
+        self.stage = 0
+        self.held = False
         fixed, discrete = Fmi2Variability.fixed, Fmi2Variability.discrete
         self.register_variable(
             Real("amplitude", causality=Fmi2Causality.parameter, variability=fixed, start=1.0)
@@ -45,6 +48,12 @@ class ProbeSource(Fmi2Slave):
         self.register_variable(
             Boolean("flag", causality=Fmi2Causality.output, variability=discrete, initial=exact, start=False)
         )
+        self.register_variable(
+            Integer("stage", causality=Fmi2Causality.output, variability=discrete, initial=exact, start=0)
+        )
+        self.register_variable(
+            Boolean("held", causality=Fmi2Causality.output, variability=discrete, initial=exact, start=False)
+        )
 
     def do_step(self, current_time, step_size):
         if current_time >= self.fail_at_time:
@@ -55,5 +64,7 @@ class ProbeSource(Fmi2Slave):
         self.echo = 2.0 * self.feedback
         self.count += 1
         self.flag = self.count % 2 == 1
+        self.stage = self.count // 4
+        self.held = (self.count // 3) % 2 == 1
         self.signal = self.amplitude * math.sin(current_time + step_size)
         return True
