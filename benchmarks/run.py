@@ -1,10 +1,13 @@
 """Measure the co-simulation's speed on this machine, print a table and write benchmarks/results.json.
 
-    python benchmarks/run.py [--steps 5000] [--memory-run 120] [--skip-startup] [--skip-monolithic]
+    python benchmarks/run.py [--steps 5000] [--repeats 3] [--memory-run 120] [--skip-startup]
+                             [--skip-monolithic]
 
 What it measures (nothing is asserted: the numbers depend on the machine and its load):
 
-1. the real-time factor of the ``benchmark`` scenario through ``python -m master run`` (a subprocess);
+1. the real-time factor of the ``benchmark`` scenario through ``python -m master run`` (a subprocess), run
+   ``--repeats`` times: the fastest run is the headline, the median and every run are kept too (this
+   machine kind's speed drifts by up to a factor of 1.5 from one run to the next, with other tenants' load);
 2. wall time per 1 ms step of each FMU's doStep and of its input/output exchange, inside the same
    Gauss-Seidel loop the master runs, and the master's own overhead (the step minus the FMI calls);
 3. the FMI floor in the same run: for each crane FMU an empty pythonfmu FMU with the same variables (built
@@ -216,6 +219,9 @@ def peak_memory(seconds: float) -> float:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--steps", type=int, default=5000, help="steps of the timed loops (default 5000)")
+    parser.add_argument(
+        "--repeats", type=int, default=3, help="runs of the benchmark scenario; the fastest is reported"
+    )
     parser.add_argument("--memory-run", type=float, default=120.0, help="simulated seconds of the memory run")
     parser.add_argument("--skip-startup", action="store_true", help="skip the build and start-up timings")
     parser.add_argument("--skip-monolithic", action="store_true", help="skip the monolithic reference run")
@@ -237,12 +243,18 @@ def main(argv: list[str] | None = None) -> int:
     parameters = benchmark_parameters()
     twin_folder = tempfile.TemporaryDirectory()
     twin = empty_twin(system, Path(twin_folder.name))  # before any FMU is loaded into this process
-    with tempfile.TemporaryDirectory() as out:
-        python("-m", "master", "run", "benchmark", "--out", out, "--no-progress")
-        summary = json.loads((Path(out) / "summary.json").read_text())
+    summaries = []
+    for _ in range(max(1, arguments.repeats)):
+        with tempfile.TemporaryDirectory() as out:
+            python("-m", "master", "run", "benchmark", "--out", out, "--no-progress")
+            summaries.append(json.loads((Path(out) / "summary.json").read_text()))
+    summaries.sort(key=lambda summary: summary["wall_time_s"])
+    summary = summaries[0]
     results["benchmark_realtime_factor"] = summary["realtime_factor"]
     results["benchmark_us_per_step"] = summary["wall_time_per_step_us"]
     results["benchmark_wall_s"] = summary["wall_time_s"]
+    results["benchmark_realtime_factor_median"] = summaries[len(summaries) // 2]["realtime_factor"]
+    results["benchmark_realtime_factor_all_runs"] = [s["realtime_factor"] for s in summaries]
     if not arguments.skip_monolithic:
         results["monolithic"] = monolithic_run()
     results["crane_us_per_step"] = timed_loop(system, parameters, arguments.steps)
@@ -253,8 +265,10 @@ def main(argv: list[str] | None = None) -> int:
 
     crane, empty = results["crane_us_per_step"], results["empty_twin_us_per_step"]
     factor, per_step = results["benchmark_realtime_factor"], results["benchmark_us_per_step"]
+    runs = results["benchmark_realtime_factor_all_runs"]
     print(
-        f"benchmark scenario (python -m master run): real-time factor {factor:.2f}, {per_step:.1f} us a step"
+        f"benchmark scenario (python -m master run): real-time factor {factor:.2f}, {per_step:.1f} us a step "
+        f"(fastest of {len(runs)} runs; median {results['benchmark_realtime_factor_median']:.2f})"
     )
     print(f"{'us per 1 ms step':<28}{'crane FMU':>12}{'empty twin':>12}{'ratio':>8}")
     for key in sorted(k for k in crane if "." in k):
