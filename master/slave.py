@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import collections
 import ctypes
+import difflib
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -150,12 +151,16 @@ class FmuSlave:
 
     # --------------------------------------------------------------------------------------------------------
     def variable(self, name: str, file: str | None = None) -> VariableInfo:
-        """The variable called ``name``, or a MasterError naming the component and the variable."""
+        """The variable called ``name``, or a MasterError naming the file that asked for it (``file``, by
+        default the FMU), the FMU, the component and the variable, with the closest names the FMU has."""
         try:
             return self.variables[name]
         except KeyError:
+            fmu = "the FMU's" if file in (None, self.source_label) else f"{self.source_label}'s"
+            close = difflib.get_close_matches(name, list(self.variables), n=3)
+            hint = f"; did you mean {' or '.join(close)}?" if close else ""
             raise MasterError(
-                "no such variable in the FMU's modelDescription.xml",
+                f"no such variable in {fmu} modelDescription.xml{hint}",
                 file=file or self.source_label,
                 component=self.component,
                 variable=name,
