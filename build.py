@@ -132,9 +132,6 @@ CROSS_CHECK = {
             "spool_position",
         ),
     ),
-    # Not cylinder_torque: at t = 0 the co-simulation computed it from the 0 N the mechanics saw during its
-    # initialisation (the hydraulics publishes its force at the end of its own), while a single-FMU importer
-    # applies the first _in.csv row (23.4 kN) already during initialisation.
     "CraneMechanics": CrossCheck(
         "mechanics",
         20.0,
@@ -149,6 +146,8 @@ CROSS_CHECK = {
             "kinetic_energy",
             "potential_energy",
             "friction_torque",
+            # right from t = 0: the hydraulics publishes its rest state's force during initialisation too
+            "cylinder_torque",
         ),
     ),
 }

@@ -125,32 +125,58 @@ class CraneHydraulics(CraneFmu):
         for name, (unit, description) in _OUTPUTS.items():
             self.output(name, 0.0, unit, description)
         self._model = None
+        self._start: tuple[tuple, HydraulicsModel] | None = None  # (what it was built from, the start model)
+
+    def update_initial_outputs(self):
+        """In initialisation mode: the outputs of the start state (the rest state in mode 1), so that a host
+        exchanging values then passes the force the first step will apply on to the mechanics, not 0 N.
+        The same model, built once for the current parameters and inputs, is the one the steps start from."""
+        if self._first_problem(self._checked_parameters) or self._first_problem(self._checked_inputs):
+            return  # reported at fmi2ExitInitializationMode
+        try:
+            self._write_outputs(self._start_model().outputs)
+        except (HydraulicsInputError, HydraulicsStepError, ValueError, RuntimeError):
+            pass  # reported at fmi2ExitInitializationMode, where the same model is built again
+
+    def _start_model(self) -> HydraulicsModel:
+        """The model at its start state for the current parameters and inputs (built when they changed)."""
+        made_from = (
+            tuple(getattr(self, name) for name in self._parameter_names),
+            self.cylinder_position,
+            bool(self.pocv_open),
+        )
+        if self._start is not None and self._start[0] == made_from:
+            return self._start[1]
+        overrides = {spec.name: getattr(self, spec.name) for spec in PARAMETERS}
+        if self.initialization_mode == 1:
+            initial = equilibrium_state(
+                parameter_array(overrides),
+                self.initial_cylinder_force,
+                self.cylinder_position,
+                self.initial_pressure_accumulator,
+                bool(self.pocv_open),
+            )
+        else:
+            initial = InitialState(
+                self.initial_pressure_A,
+                self.initial_pressure_B,
+                self.initial_pressure_pump_A,
+                self.initial_pressure_pump_B,
+                self.initial_pressure_accumulator,
+                self.initial_pressure_pilot,
+                self.initial_spool_position,
+                self.initial_motor_speed,
+            )
+        model = HydraulicsModel(overrides, initial, start_time=0.0)
+        self._start = (made_from, model)
+        return model
 
     def initialize_model(self):
-        overrides = {spec.name: getattr(self, spec.name) for spec in PARAMETERS}
         try:
-            parameters = parameter_array(overrides)
-            if self.initialization_mode == 1:
-                initial = equilibrium_state(
-                    parameters,
-                    self.initial_cylinder_force,
-                    self.cylinder_position,
-                    self.initial_pressure_accumulator,
-                    bool(self.pocv_open),
-                )
-            else:
-                initial = InitialState(
-                    self.initial_pressure_A,
-                    self.initial_pressure_B,
-                    self.initial_pressure_pump_A,
-                    self.initial_pressure_pump_B,
-                    self.initial_pressure_accumulator,
-                    self.initial_pressure_pilot,
-                    self.initial_spool_position,
-                    self.initial_motor_speed,
-                )
-            self._model = HydraulicsModel(overrides, initial, start_time=0.0)
+            self._model = self._start_model()
+            self._start = None  # the model steps from here on
             # compile (or load from the numba cache) now, not in the first step, on a throwaway copy
+            overrides = {spec.name: getattr(self, spec.name) for spec in PARAMETERS}
             warm_up = HydraulicsModel(overrides, self._model.state.copy())
             warm_up.step(1.0e-3, 0.0, bool(self.pocv_open), self.cylinder_position, 0.0)
         except (HydraulicsInputError, HydraulicsStepError, ValueError, RuntimeError) as error:

@@ -209,3 +209,24 @@ def test_a_step_the_integrator_cannot_complete_is_discarded_and_changes_nothing(
     assert "Newton iteration did not converge" in capsys.readouterr().out
     after = fmu.get(*OUTPUT_NAMES)
     assert after == before and all(math.isfinite(value) for value in after)
+
+
+def test_outputs_in_initialisation_mode_are_the_start_state(instance):
+    """A host that exchanges values during initialisation (the master does, as many hosts do) must get the
+    rest state's outputs there, the very values the first step starts from: the mechanics then starts with
+    the cylinder force that holds the boom, not 0 N."""
+    fmu = instance()
+    force = 21.0e3
+    fmu.fmu.enterInitializationMode()
+    fmu.set(initial_cylinder_force=force, cylinder_position=0.1)
+    first = fmu.get(*OUTPUT_NAMES)
+    assert first[OUTPUT_NAMES.index("cylinder_force")] == pytest.approx(force, rel=1e-12)
+    assert first[OUTPUT_NAMES.index("pressure_A")] > first[OUTPUT_NAMES.index("pressure_B")] > 0.0
+    fmu.set(cylinder_position=0.2)  # the mechanics' start position arrives: the rest state follows it
+    during = fmu.get(*OUTPUT_NAMES)
+    fmu.fmu.exitInitializationMode()
+    after = fmu.get(*OUTPUT_NAMES)
+    assert during == after  # bit for bit
+    alone = instance("rest-state-set-after-initialisation-mode-entered")
+    alone.start(initial_cylinder_force=force, cylinder_position=0.2)
+    assert alone.get(*OUTPUT_NAMES) == after
