@@ -253,10 +253,16 @@ def check_interrupted_run(out: Path, signal_name: str, reference: list[str]) -> 
     return summary
 
 
+# [s] simulated: a run no machine finishes within the 2 s the signal may wait (1e6 steps; the oscillator
+# system steps at about 20 us, so 60 s, this test's first choice, once ended before a 1.3 s signal)
+INTERRUPTED_RUN_STOP_TIME = 1000.0
+
+
 def interrupt_during_stepping(
     system: Path, out: Path, signal_number: int, delay: float, realtime: bool, reference: list[str]
 ) -> None:
-    arguments = [system, "--stop-time", "60", "--out", out, *(["--realtime"] if realtime else [])]
+    stop_time = str(INTERRUPTED_RUN_STOP_TIME)
+    arguments = [system, "--stop-time", stop_time, "--out", out, *(["--realtime"] if realtime else [])]
     master = MasterProcess(arguments)
     try:
         master.wait_for_the_first_step()
@@ -268,7 +274,7 @@ def interrupt_during_stepping(
     assert returncode == EXIT_INTERRUPTED, stderr
     assert "interrupted: the results computed so far are written" in stderr
     summary = check_interrupted_run(out, signal.Signals(signal_number).name, reference)
-    assert summary["steps"] < 60_000  # it was stopped, it did not finish
+    assert summary["steps"] < round(INTERRUPTED_RUN_STOP_TIME / STEP)  # it was stopped, it did not finish
 
 
 MOMENTS = random.Random(20_250_909)  # seeded: the same moments in every run of the suite
