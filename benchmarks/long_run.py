@@ -34,9 +34,13 @@ from typing import Any
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-for _folder in (ROOT / "fmus" / "hydraulics", ROOT / "fmus" / "mechanics"):
+for _folder in (ROOT, ROOT / "fmus" / "hydraulics", ROOT / "fmus" / "mechanics"):
     if str(_folder) not in sys.path:
         sys.path.insert(0, str(_folder))
+
+from fmpy import extract  # noqa: E402
+
+from tests.fmi_host import Port, RobustFmu  # noqa: E402  (the robustness suite's FMI host)
 
 STEP = 1e-3
 RPM = 2 * math.pi / 60
@@ -64,103 +68,11 @@ def resident_megabytes() -> float:
         return pages * os.sysconf("SC_PAGE_SIZE") / 1e6
 
 
-class Instance:
-    """A minimal FMI 2.0 host for one FMU: the C functions through fmpy, messages kept in ``messages``."""
-
-    def __init__(self, fmu: Path, folder: Path, name: str) -> None:
-        from fmpy import extract, read_model_description
-        from fmpy.fmi2 import (
-            FMU2Slave,
-            fmi2CallbackAllocateMemoryTYPE,
-            fmi2CallbackFreeMemoryTYPE,
-            fmi2CallbackFunctions,
-            fmi2CallbackLoggerTYPE,
-            fmi2StepFinishedTYPE,
-        )
-
-        if not (folder / "modelDescription.xml").is_file():
-            extract(str(fmu), unzipdir=str(folder))
-        self.description = read_model_description(str(fmu))
-        self.variables = {v.name: v for v in self.description.modelVariables}
-        self.messages: list[tuple[int, str]] = []
-        libc = ctypes.CDLL(None)
-        self._callbacks = fmi2CallbackFunctions()
-        self._logger = fmi2CallbackLoggerTYPE(
-            lambda env, instance, status, category, text: self.messages.append(
-                (int(status), text.decode("utf-8", "replace") if text else "")
-            )
-        )
-        self._callbacks.logger = self._logger
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(libc.calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(libc.free)
-        self._callbacks.stepFinished = fmi2StepFinishedTYPE()
-        self.fmu = FMU2Slave(
-            guid=self.description.guid,
-            unzipDirectory=str(folder),
-            modelIdentifier=self.description.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
-        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
-        self.functions = self.fmu._functions
-        self.component = self.fmu.component
-        self.call("fmi2SetupExperiment", 0, 0.0, 0.0, 0, 0.0)
-
-    def call(self, function: str, *arguments: Any) -> int:
-        return int(self.functions[function](self.component, *arguments))
-
-    def reference(self, name: str) -> int:
-        return self.variables[name].valueReference
-
-    def set(self, **values: float | int | bool) -> int:
-        worst = 0
-        kinds = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int}
-        for name, value in values.items():
-            variable = self.variables[name]
-            references = (ctypes.c_uint * 1)(variable.valueReference)
-            worst = max(
-                worst, self.call(f"fmi2Set{variable.type}", references, 1, (kinds[variable.type] * 1)(value))
-            )
-        return worst
-
-    def get(self, *names: str) -> list[float]:
-        return [float(value) for value in Port(self, list(names)).read()]
-
-    def start(self, **values: float | int | bool) -> int:
-        worst = self.call("fmi2EnterInitializationMode")
-        worst = max(worst, self.set(**values))
-        return max(worst, self.call("fmi2ExitInitializationMode"))
-
-    def close(self) -> None:
-        self.call("fmi2Terminate")
-        self.fmu.freeInstance()
-
-
-class Port:
-    """Variables of one instance with preallocated arrays (Real, or Boolean and Integer as ints)."""
-
-    def __init__(self, instance: Any, names: list[str]) -> None:
-        kinds = {instance.variables[name].type for name in names}
-        if len(kinds) != 1:
-            raise ValueError(f"a port holds variables of one type, not {sorted(kinds)}")
-        kind = kinds.pop()
-        count = len(names)
-        self.references = (ctypes.c_uint * count)(*[instance.reference(name) for name in names])
-        self.values = ((ctypes.c_double if kind == "Real" else ctypes.c_int) * count)()
-        self.count = count
-        self._set = instance.functions[f"fmi2Set{kind}"]
-        self._get = instance.functions[f"fmi2Get{kind}"]
-        self._component = instance.component
-        self.array = np.frombuffer(self.values, dtype=np.float64 if kind == "Real" else np.int32)
-
-    def write(self, values: Any) -> int:
-        self.values[:] = list(values)
-        return int(self._set(self._component, self.references, self.count, self.values))
-
-    def read(self) -> np.ndarray:
-        status = int(self._get(self._component, self.references, self.count, self.values))
-        if status != 0:
-            raise RuntimeError(f"fmi2Get returned {status}")
-        return self.array.copy()
+def open_instance(fmu: Path, folder: Path, name: str) -> RobustFmu:
+    """An instance of ``fmu`` unpacked into ``folder`` (a fixed folder keeps numba's cache warm)."""
+    if not (folder / "modelDescription.xml").is_file():
+        extract(str(fmu), unzipdir=str(folder))
+    return RobustFmu(fmu, folder, name)
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -416,7 +328,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"FMUs: {', '.join(str(path) for path in fmus.values())}", flush=True)
     print(f"simulated time per scenario: {seconds:g} s at {STEP * 1e3:g} ms steps", flush=True)
     if arguments.scenario in ("both", "hydraulics"):
-        hydraulics = Instance(fmus["hydraulics"], folders["hydraulics"], "hydraulics")
+        hydraulics = open_instance(fmus["hydraulics"], folders["hydraulics"], "hydraulics")
         hydraulics.start(cylinder_position=HELD_POSITION)
         every = max(1, round(seconds / HYDRAULICS_CYCLE) // 12)
 
@@ -442,7 +354,8 @@ def main(argv: list[str] | None = None) -> int:
         hydraulics.close()
     if arguments.scenario in ("both", "crane"):
         instances = [
-            Instance(fmus[name], folders[name], name) for name in ("controller", "hydraulics", "mechanics")
+            open_instance(fmus[name], folders[name], name)
+            for name in ("controller", "hydraulics", "mechanics")
         ]
         loop = CraneLoop(*instances)
         every = max(1, round(seconds / CRANE_CYCLE) // 12)
