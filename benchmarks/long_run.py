@@ -40,6 +40,7 @@ for _folder in (ROOT, ROOT / "fmus" / "hydraulics", ROOT / "fmus" / "mechanics")
 
 from fmpy import extract  # noqa: E402
 
+from crane_hydraulics import circuit  # noqa: E402
 from tests.fmi_host import Port, RobustFmu  # noqa: E402  (the robustness suite's FMI host)
 
 STEP = 1e-3
@@ -47,14 +48,7 @@ RPM = 2 * math.pi / 60
 HELD_POSITION = 0.25  # [m]
 HYDRAULICS_CYCLE = 10.0  # [s]
 CRANE_CYCLE = 27.0  # [s] the 2800 rpm benchmark lasts 26.6 s from -0.3 rad
-PRESSURES = (
-    "pressure_A",
-    "pressure_B",
-    "pressure_pump_A",
-    "pressure_pump_B",
-    "pressure_accumulator",
-    "pressure_pilot",
-)
+PRESSURES = circuit.STATE_NAMES[: circuit.PRESSURE_COUNT]  # the six node pressures, outputs of the same name
 
 
 def resident_megabytes() -> float:

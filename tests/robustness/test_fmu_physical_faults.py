@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from crane_hydraulics import oil_balance, valves
+from crane_hydraulics import circuit, oil_balance, valves
 from crane_hydraulics.accumulator import oil_volume
 from crane_hydraulics.parameters import PARAMETERS, parameter_array, parameter_index
 from tests.robustness.conftest import FMI_OK
@@ -33,14 +33,7 @@ BAR = 1.0e5
 STEP = 1e-3
 HELD_POSITION = 0.25  # [m] mid-stroke
 BALANCE_CRITERION = 1e-9  # of the circuit's oil volume
-PRESSURES = (
-    "pressure_A",
-    "pressure_B",
-    "pressure_pump_A",
-    "pressure_pump_B",
-    "pressure_accumulator",
-    "pressure_pilot",
-)
+PRESSURES = circuit.STATE_NAMES[: circuit.PRESSURE_COUNT]  # the six node pressures, outputs of the same name
 WATCHED = (*PRESSURES, "motor_speed", "motor_acceleration", "cylinder_force")
 A, B, PA, PB, ACC, PILOT, SPEED, ACCELERATION, FORCE = range(len(WATCHED))
 
