@@ -224,7 +224,6 @@ class CraneFmu(Fmi2Slave):
             "String": {},
         }
         self._fixed_parameters: set[int] = set()  # value references: not settable after initialisation
-        self._always_settable: dict[str, set[int]] = {"Real": set(), "Integer": set(), "Boolean": set()}
         # value-reference lists a host gets or sets each step, each with its compiled reader or names
         self._list_readers: dict[str, dict[tuple[int, ...], Any]] = {t: {} for t in self._readable}
         self._list_writers: dict[str, dict[tuple[int, ...], tuple[str, ...]]] = {
@@ -318,8 +317,6 @@ class CraneFmu(Fmi2Slave):
         self._readable[type_name][variable.value_reference] = operator.attrgetter(name)
         if causality in (Fmi2Causality.input, Fmi2Causality.parameter):
             self._settable[type_name][variable.value_reference] = name
-            if variability != Fmi2Variability.fixed and type_name in self._always_settable:
-                self._always_settable[type_name].add(variable.value_reference)
         if causality == Fmi2Causality.parameter:
             self._parameter_names.append(name)
             if variability == Fmi2Variability.fixed:
@@ -583,10 +580,10 @@ class CraneFmu(Fmi2Slave):
         if known is not None:  # inputs and tunable parameters: settable in every state
             vars(self).update(zip(known, values, strict=True))
             return
-        always = self._always_settable.get(type_name, ())
-        if all(vr in always for vr in vrs) and len(self._list_writers[type_name]) < _REMEMBERED_LISTS:
-            self._list_writers[type_name][key] = tuple(self._settable[type_name][vr] for vr in vrs)
         names = self._settable[type_name]
+        settable_in_every_state = all(vr in names and vr not in self._fixed_parameters for vr in vrs)
+        if settable_in_every_state and len(self._list_writers[type_name]) < _REMEMBERED_LISTS:
+            self._list_writers[type_name][key] = tuple(names[vr] for vr in vrs)
         for vr, value in zip(vrs, values, strict=True):
             name = names.get(vr)
             if name is None:
