@@ -13,6 +13,7 @@ with the model to the solver's tolerance.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from scipy.optimize import brentq, fsolve
 
 from . import circuit
@@ -27,7 +28,13 @@ __all__ = ["REST_IMBALANCE_TOLERANCE", "equilibrium_state"]
 REST_IMBALANCE_TOLERANCE = 1.0e-9
 
 
+@njit(cache=True)
 def _derivative(y: np.ndarray, speed: float, position: float, command: float, parameters: np.ndarray):
+    """dy/dt and the node capacitances at rest (piston velocity 0), without the Jacobian.
+
+    Compiled, so that state_derivative is called with the literal False the integrator passes too: called
+    from Python with a bool it would compile a third time (about a second of a cold start).
+    """
     derivative = np.zeros(STATE_COUNT)
     capacitance = np.zeros(circuit.PRESSURE_COUNT)
     slope = np.zeros(circuit.PRESSURE_COUNT)

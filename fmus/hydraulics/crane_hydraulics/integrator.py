@@ -46,6 +46,7 @@ import numpy as np
 from numba import njit
 
 from .accumulator import accumulator_capacitance
+from .array_copy import copy_into
 from .chambers import chamber_volume_A, chamber_volume_B, oil_compression
 from .circuit import (
     PRESSURE_A,
@@ -540,8 +541,8 @@ def integrate_step(
     pending_start = workspace[offset : offset + _MAXIMUM_SPLITS + 2]
     offset += _MAXIMUM_SPLITS + 2
     pending_length = workspace[offset : offset + _MAXIMUM_SPLITS + 2]
-    saved_y[:] = y
-    saved_energies[:] = energies
+    copy_into(saved_y, y)
+    copy_into(saved_energies, energies)
     taken = 0
     iterations = 0
     for k in range(substeps):
@@ -552,8 +553,8 @@ def integrate_step(
             depth -= 1
             start = pending_start[depth]
             length = pending_length[depth]
-            trial_y[:] = y
-            trial_energies[:] = energies
+            copy_into(trial_y, y)
+            copy_into(trial_energies, energies)
             smallest = length < nominal / 2.0 ** (_MAXIMUM_SPLITS - 1)
             used = _substep(
                 trial_y,
@@ -574,14 +575,14 @@ def integrate_step(
                 not smallest,
             )
             if used >= 0:
-                y[:] = trial_y
-                energies[:] = trial_energies
+                copy_into(y, trial_y)
+                copy_into(energies, trial_energies)
                 taken += 1
                 iterations += used
                 continue
             if length < nominal / 2.0**_MAXIMUM_SPLITS or depth + 2 > pending_start.shape[0]:
-                y[:] = saved_y
-                energies[:] = saved_energies
+                copy_into(y, saved_y)
+                copy_into(energies, saved_energies)
                 return STEP_FAILED, taken, iterations
             half = 0.5 * length
             pending_start[depth] = start + half  # second half, done after the first

@@ -36,6 +36,7 @@ import numpy as np
 from numba import njit
 
 from . import boom_geometry
+from .array_copy import copy_into
 from .end_stops import end_stop_force, end_stop_force_gradient
 from .energy import kinetic_energy, potential_energy
 from .friction import friction_torque, friction_torque_slope
@@ -315,17 +316,17 @@ def integrate(state, force, duration, max_substep, c):
             if used < 0:
                 level += 1
                 if level > MAX_HALVINGS:
-                    state[:] = start
+                    copy_into(state, start)
                     return -1
                 continue
             iterations += used
-            state[:] = trial
+            copy_into(state, trial)
             done += piece
             if level > 0 and done % (2 * piece) == 0:
                 level -= 1  # the difficult piece is behind us: take larger pieces again
     for value in state:
         if not math.isfinite(value):
-            state[:] = start
+            copy_into(state, start)
             return -1
     return iterations
 

@@ -1,0 +1,1 @@
+../../common/array_copy.py
