@@ -82,6 +82,16 @@ def _list_reader(names: list[str]) -> Any:
     return lambda instance: list(several(instance))
 
 
+def _tuple_reader(names: list[str]) -> Any:
+    """A function returning the tuple of ``instance.<name>`` for ``names``, in one C call."""
+    if not names:
+        return lambda instance: ()
+    if len(names) == 1:
+        single = operator.attrgetter(names[0])
+        return lambda instance: (single(instance),)
+    return operator.attrgetter(*names)
+
+
 def samples_in_step(current_time: float, step_size: float, sample_time: float) -> int:
     """How many sample instants k * sample_time lie in [current_time, current_time + step_size).
 
@@ -477,26 +487,31 @@ class CraneFmu(Fmi2Slave):
         return None
 
     def _prepare_step_checks(self) -> None:
-        """Precompute what the per-step checks read, so that a step with good values costs about 1 us."""
-        names = [variable.name for variable in self._checked_every_step]
-        self._read_checked = operator.attrgetter(*names) if names else (lambda _self: ())
-        self._bounds = [
-            (max(v.minimum, -sys.float_info.max), min(v.maximum, sys.float_info.max))
-            for v in self._checked_every_step
+        """Precompute what the per-step checks read, so that a step with good values costs well under 1 us.
+
+        Variables without a declared range need only be finite: one sum of them tests that (NaN or an
+        infinity makes the sum non-finite; an overflow of finite values sends the step to the full check).
+        """
+        bounded = [
+            v for v in self._checked_every_step if math.isfinite(v.minimum) or math.isfinite(v.maximum)
         ]
-        if len(names) == 1:
-            single = self._read_checked
-            self._read_checked = lambda instance: (single(instance),)
-        outputs = operator.attrgetter(*self._output_names) if self._output_names else (lambda _self: ())
-        self._read_outputs = (
-            outputs if len(self._output_names) != 1 else (lambda instance: (outputs(instance),))
-        )
+        finite = [v.name for v in self._checked_every_step if v not in bounded]
+        self._read_bounded = _tuple_reader([variable.name for variable in bounded])
+        self._bounds = [
+            (max(v.minimum, -sys.float_info.max), min(v.maximum, sys.float_info.max)) for v in bounded
+        ]
+        self._read_finite = _tuple_reader(finite) if finite else None
+        self._read_outputs = _tuple_reader(self._output_names)
 
     def _values_within_bounds(self) -> bool:
-        """True if every input and tunable parameter is finite and in range (NaN fails every comparison)."""
-        for value, (low, high) in zip(self._read_checked(self), self._bounds, strict=True):
-            if not low <= value <= high:
-                return False
+        """True if every checked input is finite and in range (NaN fails every comparison)."""
+        read_finite = self._read_finite
+        if read_finite is not None and not math.isfinite(sum(read_finite(self))):
+            return False
+        if self._bounds:  # the reader and the bounds have the same length (_prepare_step_checks)
+            for value, (low, high) in zip(self._read_bounded(self), self._bounds, strict=False):
+                if not low <= value <= high:
+                    return False
         return True
 
     def _first_problem(self, checked: list[_Checked]) -> str | None:
@@ -578,7 +593,8 @@ class CraneFmu(Fmi2Slave):
         key = tuple(vrs)
         known = self._list_writers[type_name].get(key)
         if known is not None:  # inputs and tunable parameters: settable in every state
-            vars(self).update(zip(known, values, strict=True))
+            # pythonfmu makes both lists nvr long (strict=False: the check would cost a quarter of the update)
+            vars(self).update(zip(known, values, strict=False))
             return
         names = self._settable[type_name]
         settable_in_every_state = all(vr in names and vr not in self._fixed_parameters for vr in vrs)

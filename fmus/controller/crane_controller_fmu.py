@@ -343,8 +343,9 @@ class CraneController(CraneFmu):
                 )
                 previous_mode = commands.mode
         # The outputs are plain instance attributes (pythonfmu's getters read them by name); one dict update
-        # costs a fifth of seventeen setattr calls.
-        vars(self).update(zip(_OUTPUT_NAMES, _read_commands(commands), strict=True))
+        # costs a fifth of seventeen setattr calls (strict=False: _read_commands reads one field per name, and
+        # the length check would cost a quarter of the update).
+        vars(self).update(zip(_OUTPUT_NAMES, _read_commands(commands), strict=False))
 
     def _report_mode_change(self, time, previous_mode, commands, measurements) -> None:
         if commands.mode == Mode.SAFE:

@@ -197,8 +197,9 @@ class CraneHydraulics(CraneFmu):
         self._write_outputs(outputs)
 
     def _write_outputs(self, outputs):
-        # the output variables are plain instance attributes (pythonfmu reads them with getattr)
-        self.__dict__.update(zip(OUTPUT_NAMES, outputs.tolist(), strict=True))
+        # the output variables are plain instance attributes (pythonfmu reads them with getattr); the kernel
+        # fills one value per name (strict=False: the length check would cost a quarter of the update)
+        self.__dict__.update(zip(OUTPUT_NAMES, outputs.tolist(), strict=False))
 
     def state_arrays(self):
         return {} if self._model is None else self._model.state_arrays()

@@ -101,8 +101,9 @@ class CraneMechanics(CraneFmu):
 
     def _set_outputs(self, values):
         # The outputs are plain instance attributes (pythonfmu's getters read them by name); one dict update
-        # costs a fifth of twelve setattr calls.
-        vars(self).update(zip(OUTPUT_NAMES, values, strict=True))
+        # costs a fifth of twelve setattr calls. The model gives one value per name (strict=False: the length
+        # check would cost a quarter of the update).
+        vars(self).update(zip(OUTPUT_NAMES, values, strict=False))
 
     def state_arrays(self):
         if self._boom is None:

@@ -95,7 +95,7 @@ class CraneRigidBoom(CraneFmu):
         self._set_outputs(self._boom.outputs().tolist())
 
     def _set_outputs(self, values):
-        vars(self).update(zip(OUTPUT_NAMES, values, strict=True))
+        vars(self).update(zip(OUTPUT_NAMES, values, strict=False))  # one value per name, as the mechanics
 
     def state_arrays(self):
         if self._boom is None:
