@@ -492,15 +492,16 @@ class CraneFmu(Fmi2Slave):
         Variables without a declared range need only be finite: one sum of them tests that (NaN or an
         infinity makes the sum non-finite; an overflow of finite values sends the step to the full check).
         """
-        bounded = [
-            v for v in self._checked_every_step if math.isfinite(v.minimum) or math.isfinite(v.maximum)
-        ]
-        finite = [v.name for v in self._checked_every_step if v not in bounded]
-        self._read_bounded = _tuple_reader([variable.name for variable in bounded])
+        bounded, finite = [], []
+        for variable in self._checked_every_step:
+            ranged = math.isfinite(variable.minimum) or math.isfinite(variable.maximum)
+            (bounded if ranged else finite).append(variable)
         self._bounds = [
             (max(v.minimum, -sys.float_info.max), min(v.maximum, sys.float_info.max)) for v in bounded
         ]
-        self._read_finite = _tuple_reader(finite) if finite else None
+        # None: no variable of that kind, and nothing to read or test a step
+        self._read_bounded = _tuple_reader([v.name for v in bounded]) if bounded else None
+        self._read_finite = _tuple_reader([v.name for v in finite]) if finite else None
         self._read_outputs = _tuple_reader(self._output_names)
 
     def _values_within_bounds(self) -> bool:
@@ -508,8 +509,9 @@ class CraneFmu(Fmi2Slave):
         read_finite = self._read_finite
         if read_finite is not None and not math.isfinite(sum(read_finite(self))):
             return False
-        if self._bounds:  # the reader and the bounds have the same length (_prepare_step_checks)
-            for value, (low, high) in zip(self._read_bounded(self), self._bounds, strict=False):
+        read_bounded = self._read_bounded
+        if read_bounded is not None:  # one bound pair per value read (_prepare_step_checks)
+            for value, (low, high) in zip(read_bounded(self), self._bounds, strict=False):
                 if not low <= value <= high:
                     return False
         return True
