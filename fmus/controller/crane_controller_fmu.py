@@ -1,4 +1,4 @@
-"""FMI 2.0 co-simulation FMU of the crane's supervisory controller (issue 5; thesis chapters 7-13).
+"""FMI 2.0 co-simulation FMU of the crane's supervisory controller (thesis chapters 7-13).
 
 Only declarations and calls into ``crane_controller``; the controller is ``crane_controller.supervisor``.
 Discrete time, sampled every 1 ms; a communication step of N ms runs N samples with the inputs held.
@@ -13,7 +13,7 @@ import numpy as np
 from pythonfmu.enums import Fmi2Status
 
 from crane_controller.fmu_support import CraneFmu, ModelError, samples_in_step
-from crane_controller.mode_logic import SENSOR_NAMES, Mode
+from crane_controller.mode_logic import FALLBACK_TEXTS, SENSOR_NAMES, Fallback, Mode, Reason
 from crane_controller.reference_pressure import RigidBoomModel
 from crane_controller.rig_constants import BOOM_ANGLE_MAX, BOOM_ANGLE_MIN, MOTOR_SPEED_LIMIT, SAMPLE_TIME
 from crane_controller.supervisor import ControllerError, ControllerSettings, Measurements, Supervisor
@@ -39,8 +39,15 @@ _OUTPUT_FIELDS = {
     "speed_from_head_start": "head_start",
     "speed_from_open_loop": "open_loop",
     "speed_from_compressibility_feedforward": "compressibility_feedforward",
+    "speed_from_leakage_feedforward": "leakage_feedforward",
+    "estimated_leakage_multiplier": "estimated_leakage_multiplier",
+    "controller_warning": "controller_warning",
 }
 _OUTPUT_NAMES = tuple(_OUTPUT_FIELDS)
+_FALLBACK_OF_REASON = {
+    int(Reason.HOLD_ENTRY_TIMEOUT): Fallback.HOLD_ON_SETTLED_ERROR,
+    int(Reason.PRESSURE_TIMEOUT): Fallback.PRESSURE_NOT_MATCHED,
+}
 _read_commands = operator.attrgetter(*_OUTPUT_FIELDS.values())
 
 
@@ -142,7 +149,38 @@ class CraneController(CraneFmu):
             "",
             "option beyond the thesis: feed-forward (V_A + V_PA)/beta dp_A,ref/dt / K_V",
         )
+        p(
+            "leakage_estimation",
+            d.leakage_estimation,
+            "",
+            "option beyond the thesis: learn the pump leakage multiplier at rest, for the VFF leakage term, "
+            "the pressure build-up and the reopening",
+        )
         # Reals.
+        p(
+            "leakage_estimate_time_constant",
+            d.leakage_estimate_time_constant,
+            "s",
+            "first-order time constant of the leakage estimate",
+            0.01,
+            100.0,
+        )
+        p(
+            "hold_entry_timeout",
+            d.hold_entry_timeout,
+            "s",
+            "hold requested this long off target: the POCVs close once the boom is at rest (mode reason 20)",
+            0.01,
+            1e4,
+        )
+        p(
+            "pressure_build_up_timeout",
+            d.pressure_build_up_timeout,
+            "s",
+            "pressure build-up this long without matching: the POCVs reopen anyway (mode reason 21)",
+            0.01,
+            1e4,
+        )
         p("pressure_feedback_gain", d.pressure_feedback_gain, "rad/(s.Pa)", "K_HPPF (eq 7.6)", 0.0, 1e-4)
         p("pressure_feedback_corner", d.pressure_feedback_corner, "rad/s", "omega_f (eq 7.6)", 0.1, 100.0)
         p(
@@ -287,7 +325,8 @@ class CraneController(CraneFmu):
             0,
             "",
             "0 start, 1 hold on target, 2/3 move requested (pressure low/matched), "
-            "4 pressure matched, 5 hold again, 6 reopening done, 7-9 t1-t3, 10+i sensor i out of range",
+            "4 pressure matched, 5 hold again, 6 reopening done, 7-9 t1-t3, 10+i sensor i out of range, "
+            "timeouts: 20 hold entry, 21 pressure build-up, 22 reopening",
         )
         o("pressure_reference", 0.0, "Pa", "reference of the pressure controller or of FFF/PFF")
         o("closing_pressure", 0.0, "Pa", "p_A,con stored when the POCVs closed")
@@ -300,6 +339,25 @@ class CraneController(CraneFmu):
         o("speed_from_head_start", 0.0, "rad/s", "motor head start before the POCVs open (ch. 13)")
         o("speed_from_open_loop", 0.0, "rad/s", "chapter 5 open-loop steps")
         o("speed_from_compressibility_feedforward", 0.0, "rad/s", "compressibility feed-forward (option)")
+        o(
+            "speed_from_leakage_feedforward",
+            0.0,
+            "rad/s",
+            "estimated leakage speed in the pressure build-up and the reopening (option)",
+        )
+        o(
+            "estimated_leakage_multiplier",
+            1.0,
+            "",
+            "m_hat, the pump leakage relative to the nominal model (1 unless leakage_estimation)",
+        )
+        o(
+            "controller_warning",
+            0,
+            "",
+            "fallbacks that acted since the start, summed bits: 1 hold on a settled error after the timeout, "
+            "2 pressure build-up timed out (reopened anyway)",
+        )
         assert set(self._output_names) == set(_OUTPUT_NAMES)  # advance writes every output
         self._supervisor: Supervisor | None = None
 
@@ -355,6 +413,14 @@ class CraneController(CraneFmu):
             self.log(
                 f"t = {time:.3f} s: {name} = {value!r} is outside its physical range; SAFE mode "
                 f"(motor speed 0, POCVs closed) until reset; {self._physical_range_text(index)}",
+                Fmi2Status.warning,
+            )
+        elif commands.mode_change_reason in _FALLBACK_OF_REASON:
+            fallback = _FALLBACK_OF_REASON[commands.mode_change_reason]
+            self.log(
+                f"t = {time:.3f} s: mode {Mode(previous_mode).name} -> {Mode(commands.mode).name} "
+                f"(reason {commands.mode_change_reason}): {FALLBACK_TEXTS[fallback]}; controller_warning bit "
+                f"{int(fallback)}",
                 Fmi2Status.warning,
             )
         else:

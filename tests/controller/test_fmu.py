@@ -217,3 +217,66 @@ def test_malformed_trajectory_file_names_file_and_line(controller, capfd, tmp_pa
     instance.start(trajectory=2, trajectory_file=str(path))
     assert f"trajectory file {str(path)!r}, line 4: expected numbers" in capfd.readouterr().out
     assert instance.step(0.0, scripted(0)) == 2
+
+
+# --- The timeouts through the FMU, with their conditions forced (mode_logic module docstring) -------------
+
+
+def hold_window() -> tuple[float, float]:
+    """(first, last) sample time [s] in which the 2800 rpm benchmark requests passive holding."""
+    trajectory = Supervisor(ControllerSettings(trajectory=1, start_from_measured_angle=False)).trajectory
+    requested = [k * 1e-3 for k in range(30000) if trajectory.holding_requested(k * 1e-3)]
+    return requested[0], requested[-1]
+
+
+def run_benchmark(instance, angle_bias=0.0, pump_pressure=None, stop_time=20.0, **parameters):
+    """Step the controller FMU on the 2800 rpm benchmark with a boom that follows its reference exactly, seen
+    through an angle sensor biased by ``angle_bias`` [rad], p_A = 75 bar, p_PA = p_A or frozen at
+    ``pump_pressure`` [Pa]. Returns the (time, mode, mode_change_reason, controller_warning) changes."""
+    instance.start(trajectory=1, start_from_measured_angle=False, **parameters)
+    changes, last, reference = [], None, -0.3
+    for k in range(round(stop_time / 1e-3)):
+        p_pa = 75e5 if pump_pressure is None else pump_pressure
+        measurements = Measurements(reference + angle_bias, 75e5, 3e5, p_pa, 3e5, 1.0, True)
+        assert instance.step(k * 1e-3, measurements) == 0
+        reference, mode, reason, warning = instance.get(
+            "boom_angle_reference", "mode", "mode_change_reason", "controller_warning"
+        )
+        if (mode, reason, warning) != last:
+            changes.append((round(k * 1e-3, 3), mode, reason, warning))
+            last = (mode, reason, warning)
+    return changes
+
+
+def test_no_timeout_acts_on_a_boom_that_follows_and_matched_pressures(controller, capfd):
+    first, last = hold_window()
+    changes = run_benchmark(controller())
+    assert [change[1:] for change in changes] == [(1, 0, 0), (2, 1, 0), (5, 3, 0)]  # hold, then matched
+    assert changes[1][0] == pytest.approx(first, abs=1.5e-3)
+    assert changes[2][0] == pytest.approx(last + 1e-3, abs=1.5e-3)
+    assert "timeout" not in capfd.readouterr().out
+
+
+def test_a_biased_angle_sensor_holds_on_the_settled_error_after_the_timeout(controller, capfd):
+    """4 mrad of sensor bias: the 0.002 rad tolerance is never met; the hold starts 2 s after it was asked."""
+    first, _ = hold_window()
+    changes = run_benchmark(controller(), angle_bias=0.004, stop_time=15.0, hold_entry_timeout=2.0)
+    held = [change for change in changes if change[1] == 2]
+    assert held[0][2:] == (20, 1)  # HOLDING, reason 20, warning bit 1
+    assert held[0][0] == pytest.approx(first + 2.0, abs=1.5e-3)
+    out = capfd.readouterr().out
+    assert "the hold started on a settled angle error after the hold-entry timeout" in out
+    assert "controller_warning bit 1" in out
+
+
+def test_an_unreachable_pressure_window_reopens_after_the_timeout(controller, capfd):
+    """p_PA frozen 15 bar below p_A: PRESSURE from the end of the hold request, reopening 1 s later."""
+    _, last = hold_window()
+    changes = run_benchmark(controller(), pump_pressure=60e5, reopening_feedforward=2)
+    modes = [change[1:] for change in changes]
+    assert modes[:4] == [(1, 0, 0), (2, 1, 0), (3, 2, 0), (4, 21, 2)]
+    pressure_start, reopening_start = changes[2][0], changes[3][0]
+    assert reopening_start - pressure_start == pytest.approx(1.0, abs=1.5e-3)
+    assert pressure_start == pytest.approx(last + 1e-3, abs=1.5e-3)
+    assert modes[4][:2] == (5, 6)  # p_A is at p_A,con here: the reopening ends after its minimum duration
+    assert "the pressure build-up timed out" in capfd.readouterr().out

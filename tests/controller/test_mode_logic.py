@@ -7,7 +7,7 @@ from hypothesis import given
 from hypothesis import settings as hypothesis_settings
 from hypothesis import strategies as st
 
-from crane_controller.mode_logic import Mode, ModeLogic, Reason, SwitchingSettings
+from crane_controller.mode_logic import Fallback, Mode, ModeLogic, Reason, SwitchingSettings
 
 BAR = 1e5
 P_A = 75e5  # held chamber pressure [Pa]
@@ -207,3 +207,96 @@ def test_state_switching_changes_mode_only_at_the_stated_conditions(inputs, feed
         else:  # REOPENING: p_A equals p_A,con here, so it ends as soon as the minimum time (0) has passed
             expected = Mode.POSITION_AFTER_HOLD
         assert after == expected, (before, active, error, difference_bar)
+
+
+# --- No mode waits for ever: the timeouts and their fallbacks (mode_logic module docstring) ---------------
+
+
+def test_hold_entry_times_out_onto_a_settled_error():
+    """AHI = 0 but the error stays at 3 mrad (above 0.002 rad): after hold_entry_timeout, hold if settled."""
+    logic = _logic(hold_entry_timeout=2.0)
+    assert logic.update(10.0, False, 0.003, P_A, P_A, angle_settled=True) == Mode.POSITION  # the clock starts
+    assert logic.update(11.999, False, 0.003, P_A, P_A, angle_settled=True) == Mode.POSITION
+    assert logic.warnings == 0
+    assert logic.update(12.0, False, 0.003, 74e5, P_A, angle_settled=True) == Mode.HOLDING
+    assert logic.reason == Reason.HOLD_ENTRY_TIMEOUT == 20
+    assert logic.warnings == Fallback.HOLD_ON_SETTLED_ERROR == 1
+    assert logic.closing_pressure == 74e5
+    assert not logic.valves_open(12.0)
+
+
+def test_hold_entry_waits_for_a_settled_boom_then_holds_at_twice_the_timeout():
+    logic = _logic(hold_entry_timeout=1.5)
+    logic.update(10.0, False, 0.01, P_A, P_A)
+    assert logic.update(12.0, False, 0.01, P_A, P_A, angle_settled=False) == Mode.POSITION  # still moving
+    assert logic.update(12.999, False, 0.01, P_A, P_A, angle_settled=False) == Mode.POSITION
+    assert logic.update(13.0, False, 0.01, P_A, P_A, angle_settled=False) == Mode.HOLDING  # 2 x 1.5 s
+    assert logic.reason == Reason.HOLD_ENTRY_TIMEOUT
+
+
+def test_a_withdrawn_hold_request_restarts_the_hold_entry_clock():
+    logic = _logic(hold_entry_timeout=2.0)
+    logic.update(10.0, False, 0.003, P_A, P_A, angle_settled=True)
+    logic.update(11.5, True, 0.003, P_A, P_A, angle_settled=True)  # AHI = 1 again: no request
+    assert logic.update(12.5, False, 0.003, P_A, P_A, angle_settled=True) == Mode.POSITION  # new clock
+    assert logic.update(14.499, False, 0.003, P_A, P_A, angle_settled=True) == Mode.POSITION
+    assert logic.update(14.5, False, 0.003, P_A, P_A, angle_settled=True) == Mode.HOLDING
+
+
+def test_on_target_the_hold_starts_without_a_warning_whatever_the_clock():
+    logic = _logic(hold_entry_timeout=2.0)
+    logic.update(10.0, False, 0.003, P_A, P_A, angle_settled=True)
+    assert logic.update(13.0, False, 0.0019, P_A, P_A, angle_settled=False) == Mode.HOLDING
+    assert (logic.reason, logic.warnings) == (Reason.HOLD_REQUESTED_ON_TARGET, 0)
+
+
+@pytest.mark.parametrize("feedforward", [False, True])
+def test_pressure_build_up_times_out_and_reopens(feedforward):
+    """p_PA stuck 2.1 bar below p_A (a P controller's leakage offset): after the timeout the POCVs reopen."""
+    logic = _hold(_logic(reopening_feedforward=feedforward, pressure_build_up_timeout=1.0))
+    assert logic.update(5.0, True, 0.0, P_A, P_A - 2.1 * BAR) == Mode.PRESSURE
+    assert logic.update(5.999, True, 0.0, P_A, P_A - 2.1 * BAR) == Mode.PRESSURE
+    expected = Mode.REOPENING if feedforward else Mode.POSITION_AFTER_HOLD
+    assert logic.update(6.0, True, 0.0, P_A, P_A - 2.1 * BAR) == expected
+    assert logic.reason == Reason.PRESSURE_TIMEOUT == 21
+    assert logic.warnings == Fallback.PRESSURE_NOT_MATCHED == 2
+    assert logic.valves_open(6.0)
+
+
+def test_the_pressure_timeout_restarts_with_each_build_up():
+    logic = _hold(_logic(pressure_build_up_timeout=1.0))
+    logic.update(5.0, True, 0.0, P_A, P_A - 5 * BAR)
+    logic.update(5.8, False, 0.0, P_A, P_A - 5 * BAR)  # AHI = 0 again: back to HOLDING
+    assert logic.update(6.0, True, 0.0, P_A, P_A - 5 * BAR) == Mode.PRESSURE
+    assert logic.update(6.999, True, 0.0, P_A, P_A - 5 * BAR) == Mode.PRESSURE
+    assert logic.update(7.0, True, 0.0, P_A, P_A - 5 * BAR) == Mode.POSITION_AFTER_HOLD
+
+
+def test_holding_to_pressure_needs_no_timeout():
+    """HOLDING waits on the operator only: the first sample with AHI = 1 leaves it."""
+    logic = _hold(_logic())
+    for time in (2.0, 50.0, 5000.0):
+        assert logic.update(time, False, 0.0, P_A, P_A - 10 * BAR) == Mode.HOLDING
+    assert logic.update(5000.001, True, 0.0, P_A, P_A - 10 * BAR) == Mode.PRESSURE
+
+
+def test_reopening_ends_at_its_maximum_duration_with_its_own_reason_and_no_warning():
+    logic = _hold(_logic(reopening_feedforward=True, reopening_max_duration=1.0))
+    logic.update(2.0, True, 0.0, P_A, P_A)  # pressures matched: REOPENING
+    assert logic.update(2.999, True, 0.0, P_A - 3 * BAR, P_A) == Mode.REOPENING  # p_A 3 bar below p_A,con
+    assert logic.update(3.0, True, 0.0, P_A - 3 * BAR, P_A) == Mode.POSITION_AFTER_HOLD
+    assert (logic.reason, logic.warnings) == (Reason.REOPENING_TIMEOUT, 0)
+
+
+def test_warnings_accumulate_and_survive_the_memory_round_trip():
+    logic = _logic(hold_entry_timeout=1.0, pressure_build_up_timeout=1.0)
+    logic.update(1.0, False, 0.01, P_A, P_A, angle_settled=True)
+    logic.update(2.0, False, 0.01, P_A, P_A, angle_settled=True)  # held on a settled error
+    logic.update(3.0, True, 0.0, P_A, P_A - 3 * BAR)  # PRESSURE
+    logic.update(4.0, True, 0.0, P_A, P_A - 3 * BAR)  # timed out
+    assert logic.warnings == Fallback.HOLD_ON_SETTLED_ERROR | Fallback.PRESSURE_NOT_MATCHED == 3
+    logic.update(5.0, False, 0.01, P_A, P_A, angle_settled=True)  # a new hold request starts its clock
+    copy = _logic(hold_entry_timeout=1.0, pressure_build_up_timeout=1.0)
+    copy.load_memory(logic.memory())
+    assert copy.memory() == logic.memory()
+    assert copy.update(6.0, False, 0.01, P_A, P_A, angle_settled=True) == Mode.HOLDING  # same clock

@@ -74,12 +74,17 @@ def velocity_feedforward(
     pump_pressure_b: float,
     accumulator_pressure: float,
     leakage_compensation: bool = True,
+    leakage_multiplier: float = 1.0,
 ) -> float:
-    """omega_VFF [rad/s] (eq 7.2) for x_dot_ref [m/s] and the pump-side pressures p_PA, p_PB, p_acc [Pa]."""
+    """omega_VFF [rad/s] (eq 7.2) for x_dot_ref [m/s] and the pump-side pressures p_PA, p_PB, p_acc [Pa].
+
+    ``leakage_multiplier`` scales the nominal leakage coefficients (1: the thesis; an online estimate, see
+    ``leakage_estimation.py``).
+    """
     flow = cylinder_velocity_reference * PISTON_AREA
     if leakage_compensation:
-        flow += EXTERNAL_LEAKAGE_COEFFICIENT * (pump_pressure_a - accumulator_pressure)
-        flow += INTERNAL_LEAKAGE_COEFFICIENT * (pump_pressure_a - pump_pressure_b)
+        flow += leakage_multiplier * EXTERNAL_LEAKAGE_COEFFICIENT * (pump_pressure_a - accumulator_pressure)
+        flow += leakage_multiplier * INTERNAL_LEAKAGE_COEFFICIENT * (pump_pressure_a - pump_pressure_b)
     return flow / (DISPLACEMENT_PER_RADIAN * VOLUMETRIC_EFFICIENCY)
 
 

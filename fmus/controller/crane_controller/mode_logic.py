@@ -30,6 +30,29 @@ the conditions to *enter* a mode:
   time after the POCVs opened, or at the latest after the maximum reopening time. (The thesis gives no end
   condition for interval 4; these two durations are parameters.)
 
+No mode waits for ever (beyond the thesis, which gives no way out of a condition that is never met, for
+example a pressure controller whose steady offset exceeds the 2 bar window on a worn pump). Each wait on a
+measured condition has a timeout and a fallback that still completes the cycle safely; each fallback sets a
+bit of ``warnings`` (the FMU output ``controller_warning``) and has its own reason code:
+
+* POSITION -> HOLDING on a *settled* error: when passive holding has been requested for
+  ``hold_entry_timeout`` and the angle error has still not come within the tolerance, the POCVs close as
+  soon as the boom is at rest (``angle_settled``, a filtered |theta1_dot| below a threshold, computed by the
+  supervisor), and at the latest after twice the timeout (reason 20, warning bit 1). Closing the POCVs on a
+  boom at rest holds it where it is, a few mrad off the target.
+* PRESSURE -> REOPENING / POSITION_AFTER_HOLD after ``pressure_build_up_timeout`` with the pressures still
+  more than 2 bar apart (reason 21, warning bit 2): the POCVs open on the pressure reached, and the
+  reopening is the bounded one below, with the selected feed-forward.
+* REOPENING -> POSITION_AFTER_HOLD at ``reopening_max_duration`` when p_A has not recovered (reason 22).
+  The thesis gives interval 4 no end condition, so this bound has always been there, and it is the usual
+  end, not a fallback: p_A,con is stored while the boom still carries the friction of its approach, and at
+  rest after the reopening p_A settles a few bar lower (about 3 bar in the nominal benchmark), outside the
+  2 bar window. It sets no warning bit.
+
+HOLDING -> PRESSURE waits on the operator (AHI = 1), not on a measurement: it happens in the first sample
+with AHI = 1, so it needs no timeout. At the model's nominal parameters no thesis scenario reaches a timeout
+(tests/controller/test_mode_logic.py, tests/scenarios).
+
 HOLDING lasts while AHI = 0: the boom is held by the closed POCVs, so the angle error is not checked again.
 Chapter 13's options act in REOPENING: the POCVs open ``opening_delay`` after the mode starts (a delayed
 opening; the motor may get a head start meanwhile, see ``supervisor.py``).
@@ -42,6 +65,7 @@ SAFE is entered from any mode when a sensor is out of its physical range and is 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -74,6 +98,26 @@ class Reason(IntEnum):
     TIME_T2 = 8
     TIME_T3 = 9
     SENSOR_OUT_OF_RANGE = 10  # 10 + the index of the sensor in SENSOR_NAMES
+    HOLD_ENTRY_TIMEOUT = 20  # hold requested for hold_entry_timeout, error not within tolerance: held settled
+    PRESSURE_TIMEOUT = 21  # pressure_build_up_timeout passed with |p_A - p_PA| > 2 bar: reopened anyway
+    REOPENING_TIMEOUT = 22  # reopening_max_duration passed before p_A recovered (the usual end, no warning)
+
+
+class Fallback(IntEnum):
+    """The bits of ``warnings`` (FMU output ``controller_warning``): which fallbacks acted since the start."""
+
+    NONE = 0
+    HOLD_ON_SETTLED_ERROR = 1  # reason 20
+    PRESSURE_NOT_MATCHED = 2  # reason 21
+
+
+FALLBACK_TEXTS = {
+    Fallback.HOLD_ON_SETTLED_ERROR: "the hold started on a settled angle error after the hold-entry timeout "
+    "(the angle tolerance was not met)",
+    Fallback.PRESSURE_NOT_MATCHED: "the pressure build-up timed out: the POCVs reopened with p_PA more than "
+    "the pressure tolerance from p_A",
+}
+"""What each warning bit means, for log messages and reports."""
 
 
 SENSOR_NAMES = (
@@ -109,6 +153,8 @@ class SwitchingSettings:
     open_loop: bool = False  # chapter 5 steps: OPEN_LOOP throughout
     angle_tolerance: float = ANGLE_TOLERANCE
     pressure_tolerance: float = PRESSURE_TOLERANCE
+    hold_entry_timeout: float = 2.0  # after this long requested, the hold starts on a settled error
+    pressure_build_up_timeout: float = 1.0  # after this long in PRESSURE, the POCVs reopen anyway
 
 
 TIME_TOLERANCE = 1e-9
@@ -116,6 +162,8 @@ TIME_TOLERANCE = 1e-9
 
 # Plain ints for the per-sample code (comparing IntEnum members costs several times more).
 _OPEN_LOOP, _POSITION, _HOLDING, _PRESSURE, _REOPENING, _AFTER_HOLD, _SAFE = (int(m) for m in Mode)
+_HOLD_ON_SETTLED_ERROR = int(Fallback.HOLD_ON_SETTLED_ERROR)
+_PRESSURE_NOT_MATCHED = int(Fallback.PRESSURE_NOT_MATCHED)
 
 
 class ModeLogic:
@@ -130,10 +178,12 @@ class ModeLogic:
         "_opening_delay",
         "_time_based",
         "closing_pressure",
+        "hold_request_time",
         "mode",
         "mode_start_time",
         "reason",
         "settings",
+        "warnings",
     )
 
     def __init__(self, settings: SwitchingSettings = SwitchingSettings()) -> None:
@@ -142,6 +192,8 @@ class ModeLogic:
         self.reason = int(Reason.START)
         self.mode_start_time = 0.0
         self.closing_pressure = 0.0  # p_A,con [Pa], stored when the POCVs close (section 11.3.1)
+        self.hold_request_time = math.nan  # [s] when AHI = 0 was first seen in a position mode (NaN: not now)
+        self.warnings = 0  # bits of Fallback: the fallbacks that acted since the start
         self._after_hold = _REOPENING if settings.reopening_feedforward else _AFTER_HOLD
         self._opening_delay = settings.opening_delay
         self._time_based = settings.time_based
@@ -170,12 +222,14 @@ class ModeLogic:
         chamber_pressure: float,
         pump_pressure: float,
         sensor_fault: int = -1,
+        angle_settled: bool = False,
     ) -> int:
         """Advance the logic for this sample and return the mode (an int value of :class:`Mode`).
 
         ``time`` [s]; ``active_holding`` the AHI; ``angle_error`` theta1_ref - theta1 [rad];
         ``chamber_pressure`` p_A and ``pump_pressure`` p_PA [Pa]; ``sensor_fault`` the index into
-        SENSOR_NAMES of a measurement out of range (-1: none).
+        SENSOR_NAMES of a measurement out of range (-1: none); ``angle_settled`` whether the boom is at rest
+        (for the hold-entry fallback).
         """
         mode = self.mode
         if mode == _SAFE:
@@ -189,17 +243,27 @@ class ModeLogic:
         if mode == _REOPENING:
             since_opening = self.time_since_opening(time)
             recovered = abs(self.closing_pressure - chamber_pressure) <= settings.pressure_tolerance
-            if (since_opening >= settings.reopening_min_duration and recovered) or (
-                since_opening >= settings.reopening_max_duration
-            ):
+            if since_opening >= settings.reopening_min_duration and recovered:
                 self._switch(_AFTER_HOLD, Reason.REOPENING_DONE, time)
+            elif since_opening >= settings.reopening_max_duration:
+                self._switch(_AFTER_HOLD, Reason.REOPENING_TIMEOUT, time)
             return self.mode
         if self._time_based:
             return self._time_switching(time, chamber_pressure)
         if mode == _POSITION or mode == _AFTER_HOLD:
-            if not active_holding and abs(angle_error) < settings.angle_tolerance:
-                self.closing_pressure = chamber_pressure
-                self._switch(_HOLDING, Reason.HOLD_REQUESTED_ON_TARGET, time)
+            if active_holding:
+                self.hold_request_time = math.nan
+            else:
+                if self.hold_request_time != self.hold_request_time:  # NaN: the request starts now
+                    self.hold_request_time = time
+                if abs(angle_error) < settings.angle_tolerance:
+                    self._close(Reason.HOLD_REQUESTED_ON_TARGET, time, chamber_pressure)
+                else:
+                    waited = time - self.hold_request_time + TIME_TOLERANCE
+                    timeout = settings.hold_entry_timeout
+                    if waited >= timeout and (angle_settled or waited >= 2.0 * timeout):
+                        self.warnings |= _HOLD_ON_SETTLED_ERROR
+                        self._close(Reason.HOLD_ENTRY_TIMEOUT, time, chamber_pressure)
         elif mode == _HOLDING:
             if active_holding:
                 if abs(chamber_pressure - pump_pressure) <= settings.pressure_tolerance:
@@ -213,7 +277,16 @@ class ModeLogic:
                 self._switch(_HOLDING, Reason.HOLD_REQUESTED_AGAIN, time)
             elif abs(chamber_pressure - pump_pressure) <= settings.pressure_tolerance:
                 self._switch(self._after_hold, Reason.PRESSURE_MATCHED, time)
+            elif time - self.mode_start_time + TIME_TOLERANCE >= settings.pressure_build_up_timeout:
+                self.warnings |= _PRESSURE_NOT_MATCHED
+                self._switch(self._after_hold, Reason.PRESSURE_TIMEOUT, time)
         return self.mode
+
+    def _close(self, reason: int, time: float, chamber_pressure: float) -> None:
+        """POSITION -> HOLDING: store p_A,con (section 11.3.1) and end the hold request's clock."""
+        self.closing_pressure = chamber_pressure
+        self.hold_request_time = math.nan
+        self._switch(_HOLDING, reason, time)
 
     def _time_switching(self, time: float, chamber_pressure: float) -> int:
         """Table 9.1: the interval follows from the time alone."""
@@ -234,9 +307,16 @@ class ModeLogic:
             self._switch(target, reason, time)
         return self.mode
 
-    def memory(self) -> tuple[float, float, float, float]:
-        """(mode, reason, mode start time, p_A,con) as floats, for the FMU state."""
-        return float(self.mode), float(self.reason), self.mode_start_time, self.closing_pressure
+    def memory(self) -> tuple[float, float, float, float, float, float]:
+        """(mode, reason, mode start time, p_A,con, hold request time, warnings) as floats (FMU state)."""
+        return (
+            float(self.mode),
+            float(self.reason),
+            self.mode_start_time,
+            self.closing_pressure,
+            self.hold_request_time,
+            float(self.warnings),
+        )
 
     def load_memory(self, values) -> None:
         """Restore :meth:`memory`."""
@@ -244,3 +324,5 @@ class ModeLogic:
         self.reason = int(values[1])
         self.mode_start_time = float(values[2])
         self.closing_pressure = float(values[3])
+        self.hold_request_time = float(values[4])
+        self.warnings = int(values[5])

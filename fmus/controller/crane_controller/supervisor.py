@@ -10,11 +10,18 @@ Each sample:
 
    * POSITION and POSITION_AFTER_HOLD:  omega_ref = C(e_theta) + omega_VFF - p_D
    * HOLDING and SAFE:                  omega_ref = 0 (the thesis' "internal model control" interval)
-   * PRESSURE:                          omega_ref = C_p(p_A - p_PA; beta_PA(p_PA))
+   * PRESSURE:                          omega_ref = C_p(p_A - p_PA; beta_PA(p_PA)) [+ m_hat leakage speed]
    * REOPENING:                         head start until the POCVs open, then C(e_theta) - p_D + FFF or PFF
+                                        [+ m_hat leakage speed]
    * OPEN_LOOP:                         the chapter 5 steps
 
 5. limit omega_ref to +-3000 rpm.
+
+With ``leakage_estimation`` (beyond the thesis, ``leakage_estimation.py``) the pump leakage multiplier
+m_hat is learnt while the boom rests with the POCVs open; it scales the VFF's leakage term, and its
+leakage-replacing speed is added in PRESSURE (at p_PA = p_A, the pressure to be reached) and in REOPENING
+(where Table 11.1 has no VFF), the terms in brackets above. Without it m_hat stays 1 and the brackets are 0:
+the thesis' controller.
 
 Every contribution is reported separately for plots (``Commands``). Time is counted in samples from the
 start, so reruns are bit-identical.
@@ -40,6 +47,13 @@ from .feedforward import (
     ReopeningFlowFeedForward,
     pressure_feedforward,
     velocity_feedforward,
+)
+from .leakage_estimation import (
+    LEAKAGE_TIME_CONSTANT,
+    REST_ANGULAR_VELOCITY,
+    REST_SETTLING_TIME,
+    AngularVelocityFilter,
+    LeakageEstimator,
 )
 from .mode_logic import Mode, ModeLogic, SwitchingSettings
 from .oil_properties import effective_bulk_modulus
@@ -119,6 +133,9 @@ class Commands:
     head_start: float = 0.0
     open_loop: float = 0.0
     compressibility_feedforward: float = 0.0
+    leakage_feedforward: float = 0.0  # m_hat leakage speed in PRESSURE and REOPENING
+    estimated_leakage_multiplier: float = 1.0  # m_hat
+    controller_warning: int = 0  # bits of mode_logic.Fallback
 
 
 @dataclass(frozen=True)
@@ -157,6 +174,8 @@ class ControllerSettings:
     head_start_speed: float = 0.0  # chapter 13: motor speed before the POCVs open
     reopening_min_duration: float = 0.1
     reopening_max_duration: float = 1.0
+    hold_entry_timeout: float = 2.0  # mode_logic: after this, the hold starts on a settled error
+    pressure_build_up_timeout: float = 1.0  # mode_logic: after this, the POCVs reopen anyway
     speed_limit: float = MOTOR_SPEED_LIMIT
     open_loop_step_speed: float = OPEN_LOOP_STEP_SPEED
     open_loop_segment_duration: float = 10.0
@@ -166,6 +185,8 @@ class ControllerSettings:
     # Options beyond the thesis (model notes, closed-loop check), see reference_pressure.py:
     reference_pressure_feedback: bool = False  # HPPF on p_A - p_A,ref
     compressibility_feedforward: bool = False  # (V_A + V_PA)/beta dp_A,ref/dt / K_V
+    leakage_estimation: bool = False  # learn the pump leakage multiplier at rest (leakage_estimation.py)
+    leakage_estimate_time_constant: float = LEAKAGE_TIME_CONSTANT
     rigid_boom: RigidBoomModel = field(default_factory=RigidBoomModel)
 
     def problems(self) -> list[str]:
@@ -187,6 +208,10 @@ class ControllerSettings:
             messages.append(f"speed_limit = {self.speed_limit} rad/s must be in (0, {MOTOR_SPEED_LIMIT}]")
         if self.reopening_min_duration > self.reopening_max_duration:
             messages.append("reopening_min_duration must not exceed reopening_max_duration")
+        for name in ("hold_entry_timeout", "pressure_build_up_timeout", "leakage_estimate_time_constant"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                messages.append(f"{name} = {value!r} s must be a positive number of seconds")
         for name, (low, high) in (
             ("boom angle", self.boom_angle_range),
             ("pressure", self.pressure_range),
@@ -250,8 +275,15 @@ class Supervisor:
                 reopening_min_duration=settings.reopening_min_duration,
                 reopening_max_duration=settings.reopening_max_duration,
                 open_loop=settings.trajectory == 3,
+                hold_entry_timeout=settings.hold_entry_timeout,
+                pressure_build_up_timeout=settings.pressure_build_up_timeout,
             )
         )
+        self.leakage_estimator = LeakageEstimator(self.sample_time, settings.leakage_estimate_time_constant)
+        self.angular_velocity = AngularVelocityFilter(self.sample_time)
+        self._settling_samples = round(REST_SETTLING_TIME / self.sample_time)
+        # consecutive samples with the reference at rest; the start counts as settled (nothing moved yet)
+        self._rest_samples = self._settling_samples
         self._ranges = (
             settings.boom_angle_range,
             settings.pressure_range,
@@ -350,10 +382,27 @@ class Supervisor:
         )
         angle_error = angle_reference - angle
         active_holding = measurements.active_holding and not hold_requested
+        angular_velocity = self.angular_velocity.update(angle)
+        at_rest = abs(angular_velocity) < REST_ANGULAR_VELOCITY
+        self._rest_samples = self._rest_samples + 1 if angular_velocity_reference == 0.0 else 0
 
         logic = self.logic
-        mode = logic.update(time, active_holding, angle_error, p_a, p_pa, fault)
+        mode = logic.update(time, active_holding, angle_error, p_a, p_pa, fault, at_rest)
         valves_open = logic.valves_open(time)
+        estimator = self.leakage_estimator
+        if (
+            settings.leakage_estimation
+            and self._rest_samples >= self._settling_samples
+            and (mode == _POSITION or mode == _AFTER_HOLD)
+        ):
+            piston_velocity = _length_rate_per_angle(angle, ab, ac, offset) * angular_velocity  # eq 4.41
+            estimator.learn(
+                measurements.motor_speed,
+                piston_velocity,
+                p_pa,
+                measurements.pressure_b,
+                measurements.pressure_accumulator,
+            )
         hppf_input = p_a
         # Options beyond the thesis (reference_pressure.py): p_A,ref of a rigid boom along the reference.
         if self._uses_reference_pressure and (mode == _POSITION or mode == _AFTER_HOLD or mode == _REOPENING):
@@ -382,6 +431,9 @@ class Supervisor:
                 if logic.mode_start_time == time:
                     controller.reset()  # each pressure build-up starts with an empty integrator
                 commands.pressure_control = controller.update(p_a - p_pa, _bulk_modulus(p_pa))  # eq 4.26
+            if settings.leakage_estimation:  # the leak at the pressure to reach; p_PB sits at p_acc
+                p_acc = measurements.pressure_accumulator
+                commands.leakage_feedforward = estimator.leakage_speed(p_a, p_acc, p_acc)
         elif mode == _REOPENING:
             self._reopening(commands, measurements, angle_error, time, valves_open, hppf_input)
         elif mode == _OPEN_LOOP:
@@ -400,6 +452,7 @@ class Supervisor:
             + commands.head_start
             + commands.open_loop
             + commands.compressibility_feedforward
+            + commands.leakage_feedforward
         )
         limit = settings.speed_limit
         commands.motor_speed_reference = limit if total > limit else (-limit if total < -limit else total)
@@ -407,6 +460,8 @@ class Supervisor:
         commands.mode = mode
         commands.mode_change_reason = logic.reason
         commands.closing_pressure = logic.closing_pressure
+        commands.estimated_leakage_multiplier = estimator.multiplier
+        commands.controller_warning = logic.warnings
         self.sample_count += 1
         return commands
 
@@ -442,6 +497,7 @@ class Supervisor:
                 measurements.pressure_b,
                 measurements.pressure_accumulator,
                 settings.leakage_compensation,
+                self.leakage_estimator.multiplier if settings.leakage_estimation else 1.0,
             )
         if settings.pressure_feedback:
             commands.pressure_feedback = -self.pressure_feedback.update(hppf_input)  # eq 7.11
@@ -453,6 +509,7 @@ class Supervisor:
             + commands.pressure_feedback
             + commands.flow_feedforward
             + commands.pressure_feedforward
+            + commands.leakage_feedforward
         )
         commands.position_feedback = self.position_controller.update(angle_error, others)
 
@@ -476,6 +533,10 @@ class Supervisor:
                 settings.pressure_feedforward_gain,
                 settings.pressure_feedforward_square_root,
             )
+        if settings.leakage_estimation:  # no VFF in interval 4, but the pump still leaks
+            commands.leakage_feedforward = self.leakage_estimator.leakage_speed(
+                measurements.pressure_pump_a, measurements.pressure_b, measurements.pressure_accumulator
+            )
         # Table 11.1, interval 4: position control and HPPF on, VFF off.
         self._position_control(commands, measurements, angle_error, 0.0, False, hppf_input)
 
@@ -498,6 +559,9 @@ class Supervisor:
             float(self._valves_were_open),
             float(self._fff_started),
             start,
+            self.leakage_estimator.multiplier,
+            *self.angular_velocity.memory(),
+            float(self._rest_samples),
         ]
 
     def load_state_vector(self, values: np.ndarray) -> None:
@@ -508,10 +572,13 @@ class Supervisor:
         self.pressure_feedback.load_memory(values[2])
         if self.pressure_controller is not None:
             self.pressure_controller.load_memory(values[3])
-        self.logic.load_memory(values[4:8])
-        self.flow_feedforward.load_memory(values[8:11])
-        self._valves_were_open = bool(values[11])
-        self._fff_started = bool(values[12])
+        self.logic.load_memory(values[4:10])
+        self.flow_feedforward.load_memory(values[10:13])
+        self._valves_were_open = bool(values[13])
+        self._fff_started = bool(values[14])
         trajectory = self.trajectory
-        if isinstance(trajectory, BenchmarkTrajectory) and values[13] != trajectory.start_angle:
-            self.trajectory = trajectory.starting_at(values[13])
+        if isinstance(trajectory, BenchmarkTrajectory) and values[15] != trajectory.start_angle:
+            self.trajectory = trajectory.starting_at(values[15])
+        self.leakage_estimator.multiplier = values[16]
+        self.angular_velocity.load_memory(values[17:19])
+        self._rest_samples = round(values[19])

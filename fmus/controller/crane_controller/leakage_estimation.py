@@ -1,0 +1,142 @@
+"""Online estimate of the pump leakage that the controller is not told (beyond the thesis).
+
+The thesis' controllers compensate the pump's leakage with the model's nominal coefficients (eq 7.2). The
+rig's own pump leaked 1.25 to 6.35 times that (Table 5.1), and a worn pump leaks more every year. The missing
+flow then has to come from the feedback: a P position controller keeps a steady angle error (about 3.3 mrad
+at 6.35x, outside the 0.002 rad tolerance that starts a hold), a P pressure controller a steady pressure
+offset (2.1 bar at 3x, outside the 2 bar window that reopens the POCVs).
+
+The estimate. With the POCVs open and the pressures steady, the pump delivers what the piston takes plus
+what leaks out of its A line (eq 7.1; model notes item 1 for the signs):
+
+    K_V eta_p omega_act = A_p x_dot + m (K_L,int (p_PA - p_PB) + K_L,ext (p_PA - p_acc))
+
+so the leakage multiplier m (1 = the nominal pump) follows from measured quantities alone, whatever the
+controller does:
+
+    m_measured = (K_V eta_p omega_act - A_p dx/dtheta1 theta1_dot)
+                 / (K_L,int (p_PA - p_PB) + K_L,ext (p_PA - p_acc))
+
+with theta1_dot the filtered derivative of the measured angle and dx/dtheta1 the lever arm (eq 4.41); p_PB is
+measured as p_B (the POCVs are open). The estimate m_hat follows m_measured through a first-order filter (time
+constant ``time_constant``), and only while the reference is at rest and has been for ``REST_SETTLING_TIME``
+(or since the start): then the piston term is a correction for the boom settling on its target (the leakage
+needs about 1 rad/s of motor speed per unit of m at 75 bar, a piston creeping at 0.5 mm/s about 1 rad/s), and
+the oil is no longer being compressed, which eq 7.1 leaves out. The leakage is linear in the pressures, so one
+multiplier serves every operating point: m_hat scales the leakage term of the VFF (eq 7.2), and gives the
+pressure controller and the reopening the leakage-replacing speed they would otherwise have to win from a
+steady error.
+"""
+
+from __future__ import annotations
+
+from .rig_constants import (
+    DISPLACEMENT_PER_RADIAN,
+    EXTERNAL_LEAKAGE_COEFFICIENT,
+    INTERNAL_LEAKAGE_COEFFICIENT,
+    PASCAL_PER_BAR,
+    PISTON_AREA,
+    VOLUMETRIC_EFFICIENCY,
+)
+
+LEAKAGE_TIME_CONSTANT = 0.5
+"""[s] of the estimate's first-order filter: the benchmark's first rest (4 s) is 8 time constants."""
+
+REST_SETTLING_TIME = 1.5
+"""[s] after a move the reference must have been at rest this long before the estimate learns again.
+
+Right after a move the motor still delivers more than the leakage and the piston's flow: the pressures
+creep for a second or so (at the benchmark's top, 1 s after arrival, m_measured still reads about 1.7 on the
+nominal pump). The start counts as settled: the reference has not moved yet.
+"""
+
+REST_ANGULAR_VELOCITY = 5.0e-4
+"""[rad/s] a filtered |theta1_dot| below this is "at rest" (about 0.25 mm/s of piston at -0.3 rad)."""
+
+ANGULAR_VELOCITY_TIME_CONSTANT = 0.05
+"""[s] of the first-order filter on the differentiated boom angle."""
+
+MINIMUM_LEAKAGE_PRESSURE = 5.0 * PASCAL_PER_BAR
+"""[Pa] below this p_PA - p_acc the leakage is too small to measure: the estimate holds."""
+
+LARGEST_MULTIPLIER = 20.0
+"""m_measured is limited to [0, this]: a sensor glitch cannot throw the estimate far."""
+
+
+def nominal_leakage_speed(
+    pump_pressure_a: float, pump_pressure_b: float, accumulator_pressure: float
+) -> float:
+    """Motor speed [rad/s] that replaces the nominal pump's A-line leakage (eq 7.2's leakage terms).
+
+    (K_L,ext (p_PA - p_acc) + K_L,int (p_PA - p_PB)) / (K_V eta_p), pressures in Pa.
+    """
+    flow = EXTERNAL_LEAKAGE_COEFFICIENT * (pump_pressure_a - accumulator_pressure)
+    flow += INTERNAL_LEAKAGE_COEFFICIENT * (pump_pressure_a - pump_pressure_b)
+    return flow / (DISPLACEMENT_PER_RADIAN * VOLUMETRIC_EFFICIENCY)
+
+
+class AngularVelocityFilter:
+    """``update(theta1) -> filtered theta1_dot`` [rad/s]: a backward difference through a first-order lag."""
+
+    __slots__ = ("_factor", "_previous_angle", "_sample_time", "velocity")
+
+    def __init__(self, sample_time: float, time_constant: float = ANGULAR_VELOCITY_TIME_CONSTANT) -> None:
+        self._sample_time = float(sample_time)
+        self._factor = self._sample_time / (self._sample_time + time_constant)  # backward-Euler lag
+        self._previous_angle = float("nan")
+        self.velocity = 0.0
+
+    def update(self, angle: float) -> float:
+        """Advance by one sample with the measured angle [rad]; return the filtered velocity [rad/s]."""
+        previous = self._previous_angle
+        self._previous_angle = angle
+        if previous != previous:  # NaN: the first sample has no difference yet
+            return self.velocity
+        rate = (angle - previous) / self._sample_time
+        self.velocity += self._factor * (rate - self.velocity)
+        return self.velocity
+
+    def memory(self) -> tuple[float, float]:
+        """(previous angle, filtered velocity) for the FMU state."""
+        return self._previous_angle, self.velocity
+
+    def load_memory(self, values) -> None:
+        """Restore :meth:`memory`."""
+        self._previous_angle, self.velocity = (float(v) for v in values)
+
+
+class LeakageEstimator:
+    """m_hat, the pump leakage multiplier (1 = nominal); ``learn(...)`` in the samples the boom rests."""
+
+    __slots__ = ("_factor", "multiplier")
+
+    def __init__(self, sample_time: float, time_constant: float = LEAKAGE_TIME_CONSTANT) -> None:
+        self._factor = float(sample_time) / (float(sample_time) + float(time_constant))  # backward-Euler lag
+        self.multiplier = 1.0
+
+    def learn(
+        self,
+        motor_speed: float,
+        piston_velocity: float,
+        pump_pressure_a: float,
+        pump_pressure_b: float,
+        accumulator_pressure: float,
+    ) -> float:
+        """One sample at rest with the POCVs open: move m_hat towards m_measured; return m_hat.
+
+        ``motor_speed`` omega_act [rad/s]; ``piston_velocity`` x_dot [m/s] (from the measured angle);
+        pressures p_PA, p_PB (= p_B), p_acc [Pa].
+        """
+        if pump_pressure_a - accumulator_pressure < MINIMUM_LEAKAGE_PRESSURE:
+            return self.multiplier
+        nominal = nominal_leakage_speed(pump_pressure_a, pump_pressure_b, accumulator_pressure)
+        piston_speed = piston_velocity * PISTON_AREA / (DISPLACEMENT_PER_RADIAN * VOLUMETRIC_EFFICIENCY)
+        measured = min(max((motor_speed - piston_speed) / nominal, 0.0), LARGEST_MULTIPLIER)
+        self.multiplier += self._factor * (measured - self.multiplier)
+        return self.multiplier
+
+    def leakage_speed(
+        self, pump_pressure_a: float, pump_pressure_b: float, accumulator_pressure: float
+    ) -> float:
+        """Motor speed [rad/s] replacing the estimated leakage at these pressures [Pa]: m_hat x nominal."""
+        return self.multiplier * nominal_leakage_speed(pump_pressure_a, pump_pressure_b, accumulator_pressure)
