@@ -13,10 +13,12 @@ import numpy as np
 from crane_rigid_boom.boom_dynamics import OUTPUT_NAMES
 from crane_rigid_boom.fmu_support import CraneFmu, ModelError
 from crane_rigid_boom.fmu_variables import (
+    BALLAST_PARAMETER,
     GEOMETRY_PARAMETERS,
     LENGTH_RANGE,
     OUTPUTS,
     PHYSICS_PARAMETERS,
+    boom_parameters_of,
     geometry_of,
     initial_angle_problem,
     initial_motion_outputs,
@@ -44,6 +46,7 @@ class CraneRigidBoom(CraneFmu):
         for name, default, unit, description, minimum, maximum in PHYSICS_PARAMETERS:
             if name not in _SPRING_ONLY:
                 self.parameter(name, float(default), unit, description, minimum, maximum)
+        self.parameter(*BALLAST_PARAMETER)
         self.parameter("inertia_model", "thesis", description="'thesis' (eq E.14 as printed) or 'physical'")
         self.parameter("initial_boom_angle", -0.3, "rad", "theta1 at the start", -math.pi / 2, math.pi / 2)
         self.parameter("initial_boom_angular_velocity", 0.0, "rad/s", "dtheta1/dt at the start", -10.0, 10.0)
@@ -63,8 +66,7 @@ class CraneRigidBoom(CraneFmu):
         self._boom = None
 
     def _parameters(self) -> BoomParameters:
-        physics = {name: getattr(self, name) for name, *_ in PHYSICS_PARAMETERS if name not in _SPRING_ONLY}
-        return BoomParameters(geometry=geometry_of(self), inertia_model=str(self.inertia_model), **physics)
+        return boom_parameters_of(self, excluded=_SPRING_ONLY)
 
     def update_initial_outputs(self):
         # exit_initialization_mode computes every output; until then the motion follows from the start alone

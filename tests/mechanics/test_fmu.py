@@ -18,6 +18,7 @@ from scipy.integrate import solve_ivp
 
 from crane_mechanics import BoomParameters, boom_dynamics, static_cylinder_force, static_spring_angle
 from tests.fmi_host import FmuInstance
+from tests.mechanics.ballast import extra_holding_force, measured_holding_force
 
 ROOT = Path(__file__).resolve().parents[2]
 CONTRACT_OUTPUTS = [
@@ -173,6 +174,8 @@ def test_nan_or_infinite_force_refuses_the_step_and_keeps_the_outputs(mechanics,
         ({"cylinder_min_length": 0.3}, {}, "cylinder_min_length = 0.3 m: no triangle ABC exists"),
         ({"initial_boom_angle": 0.8}, {}, "initial_boom_angle = 0.8 rad is outside the stroke"),
         ({}, {"inertia_model": "rigid"}, "inertia_model = 'rigid' is not allowed"),
+        ({"ballast_mass": -1.0}, {}, "ballast_mass = -1.0 is outside its allowed range [0.0, 2000.0] kg"),
+        ({"ballast_mass": 2500.0}, {}, "ballast_mass = 2500.0 is outside its allowed range [0.0, 2000.0] kg"),
     ],
 )
 def test_non_physical_parameters_fail_with_the_name_and_range(mechanics, capfd, reals, strings, named):
@@ -180,6 +183,66 @@ def test_non_physical_parameters_fail_with_the_name_and_range(mechanics, capfd, 
     instance.start(strings=strings, **reals)
     assert named in capfd.readouterr().out
     assert instance.step(0.0, 23_000.0) == FMI_DISCARD
+
+
+def test_ballast_mass_is_declared_with_its_unit_and_range(mechanics_fmu):
+    variables = {v.name: v for v in read_model_description(str(mechanics_fmu)).modelVariables}
+    ballast = variables["ballast_mass"]
+    assert (ballast.causality, ballast.variability, ballast.type, ballast.unit) == (
+        "parameter",
+        "fixed",
+        "Real",
+        "kg",
+    )
+    assert (float(ballast.start), float(ballast.min), float(ballast.max)) == (320.0, 0.0, 2000.0)
+    assert "eq B.5" in ballast.description
+
+
+def test_default_ballast_mass_gives_the_same_outputs_as_not_setting_it(mechanics):
+    """ballast_mass = 320 set explicitly and not set at all: every output bit for bit over 0.3 s."""
+    names = list(boom_dynamics.OUTPUT_NAMES)
+    holding = static_cylinder_force(-0.3, BoomParameters())
+    unset, explicit = mechanics("unset"), mechanics("explicit")
+    unset.start()
+    explicit.start(ballast_mass=320.0)
+    assert unset.get(*names) == explicit.get(*names)
+    for k in range(300):
+        force = force_history(k * 1e-3, holding)
+        assert unset.step(k * 1e-3, force) == explicit.step(k * 1e-3, force) == FMI_OK
+        assert unset.get(*names) == explicit.get(*names)
+
+
+def test_extra_ballast_raises_the_holding_force_by_its_weight(mechanics):
+    """ballast_mass = 400: the force that holds the boom at -0.3 rad grows by the extra 80 kg's gravity moment
+    over the lever arm (``extra_holding_force``, from the geometry: 5177.4 N), within 1e-5 relative (the
+    estimate leaves out M3's share in l_cm2 and the spring deflection, 1.2e-6). Measured from the outputs
+    after 0.5 s at that force: the boom creeps by less than 1e-8 rad; the thesis' holding force lets it
+    sink."""
+    default_holding = static_cylinder_force(-0.3, BoomParameters())
+    lever_arm = float(BoomParameters().geometry.position_per_angle(-0.3))
+    expected = extra_holding_force(80.0, -0.3, lever_arm)
+    thesis, _ = measured_holding_force(mechanics("thesis"), default_holding)
+    heavier, drift = measured_holding_force(
+        mechanics("heavier"), default_holding + expected, ballast_mass=400.0
+    )
+    assert abs(heavier - thesis - expected) < 1e-5 * expected
+    assert abs(drift) < 1e-8
+    _, sinking = measured_holding_force(
+        mechanics("sinking"), default_holding, duration=0.2, ballast_mass=400.0
+    )
+    assert sinking < -1e-3
+
+
+def test_ballast_mass_and_a_link2_parameter_together_are_refused(mechanics, capfd):
+    instance = mechanics("both")
+    instance.start(ballast_mass=400.0, link2_mass=350.0)
+    log = capfd.readouterr().out
+    assert "ballast_mass = 400.0 kg cannot be combined with link2_mass = 350.0" in log
+    assert instance.step(0.0, 23_000.0) == FMI_DISCARD
+    # with the thesis' ballast the link-2 parameters are free
+    free = mechanics("free")
+    free.start(ballast_mass=320.0, link2_mass=350.0)
+    assert free.step(0.0, 23_000.0) == FMI_OK
 
 
 BUNDLE_RUN = """

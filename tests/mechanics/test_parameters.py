@@ -11,6 +11,15 @@ from crane_mechanics import BoomParameters, static_cylinder_force, static_spring
 from crane_mechanics.boom_dynamics import kernel_constants, state_derivative
 from crane_mechanics.inertia import gravity_vector, inertia_coefficients, inertia_matrix
 from crane_mechanics.parameters import BeamDimensions
+from tests.mechanics.ballast import (
+    L3,
+    M3,
+    STACK_BEYOND_SPRING_POINT,
+    STACK_HEIGHT,
+    STACK_RADIUS,
+    expected_link2_center_of_mass,
+    extra_holding_force,
+)
 
 THESIS = BoomParameters()
 PISTON_AREA = 0.0033  # A_p [m^2], appendix A
@@ -120,3 +129,90 @@ def test_thesis_defaults_are_valid_and_bad_values_are_named() -> None:
     bad = dataclasses.replace(THESIS, link1_mass=-1.0, spring_stiffness=0.0, inertia_model="rigid")
     problems = " | ".join(bad.problems())
     assert "link1_mass" in problems and "spring_stiffness" in problems and "inertia_model" in problems
+
+
+# ----------------------------------------------------------------------------------------------------------
+# The ballast stack M4 (eq B.5) and the link-2 parameters it sets (eq B.3, B.8-B.12)
+# ----------------------------------------------------------------------------------------------------------
+def test_thesis_ballast_gives_exactly_the_default_link2_parameters() -> None:
+    derived = BeamDimensions().link2_parameters()
+    assert BeamDimensions().ballast_mass == 320.0
+    for name, value in derived.items():
+        assert value == getattr(THESIS, name), name  # bit for bit
+    assert BoomParameters.with_ballast() == THESIS
+    assert BoomParameters.with_ballast(320.0) == THESIS
+    # the model notes' values: m2 = M3 + M4 = 324.82 kg, I2 about A = 3961.9 kg m^2 (eq B.12)
+    assert derived["link2_mass"] == pytest.approx(324.82, abs=5e-3)
+    assert relative(derived["link2_inertia"], 3961.9) < 1e-5
+    assert relative(derived["link2_centroidal_inertia"], 3.772) < 1e-4
+    # eq B.8-B.10 in their printed form reproduce the tabulated l_cm2 (the code's form is exact at 320 kg)
+    assert relative(expected_link2_center_of_mass(320.0), 0.135) < 1e-12
+    assert relative(BeamDimensions().stack_center_height(), STACK_HEIGHT) < 1e-12
+    assert STACK_HEIGHT == pytest.approx(0.0829, abs=1e-4)  # eq B.9 prints 0.08 m
+
+
+@pytest.mark.parametrize("ballast", [0.0, 240.0, 400.0, 2000.0])
+def test_ballast_changes_link2_by_the_appendix_b_formulas(ballast: float) -> None:
+    change = ballast - 320.0
+    parameters = BoomParameters.with_ballast(ballast)
+    # eq B.5: the mass changes by the stack's change exactly (to the rounding of the sum, 1e-12 kg)
+    assert parameters.link2_mass - THESIS.link2_mass == pytest.approx(change, abs=1e-12)
+    # eq B.12: the stack is a point mass at l_1 - l_2 - l_3/2 = 3.4925 m from A; about D at l_3/2
+    assert parameters.link2_inertia - THESIS.link2_inertia == pytest.approx(
+        change * STACK_RADIUS**2, rel=1e-12, abs=1e-9
+    )
+    assert parameters.link2_centroidal_inertia - THESIS.link2_centroidal_inertia == pytest.approx(
+        change * (L3 / 2) ** 2, rel=1e-12, abs=1e-12
+    )
+    # eq B.8-B.10: l_cm2 from 0.1075 m (beam end alone) to 0.1356 m (2000 kg)
+    assert relative(parameters.link2_center_of_mass, expected_link2_center_of_mass(ballast)) < 1e-12
+    unchanged = set(BoomParameters.__dataclass_fields__) - set(BeamDimensions().link2_parameters())
+    for name in unchanged:
+        assert getattr(parameters, name) == getattr(THESIS, name), name
+    assert parameters.problems() == []
+
+
+def test_ballast_at_the_ends_of_its_range_gives_a_valid_model() -> None:
+    assert BoomParameters.with_ballast(0.0).link2_center_of_mass == pytest.approx(L3 / 2, rel=1e-12)
+    assert BoomParameters.with_ballast(0.0).link2_mass == pytest.approx(M3, rel=1e-12)
+    for ballast in (0.0, 2000.0):
+        for model in ("thesis", "physical"):
+            parameters = BoomParameters.with_ballast(ballast, inertia_model=model)
+            assert np.all(np.linalg.eigvalsh(inertia_matrix(0.0, inertia_coefficients(parameters))) > 0.0)
+
+
+def test_ballast_and_explicit_link2_parameters_are_never_combined() -> None:
+    # a value equal to its default counts as not set: the ballast sets link 2
+    derived = BoomParameters.with_ballast(
+        400.0, link2_mass=THESIS.link2_mass, link2_inertia=THESIS.link2_inertia
+    )
+    assert derived == BoomParameters.with_ballast(400.0)
+    # with the thesis' ballast the link-2 parameters are free, each as given
+    free = BoomParameters.with_ballast(320.0, link2_mass=350.0)
+    assert free == dataclasses.replace(THESIS, link2_mass=350.0)
+    # both set: refused, naming both
+    for name in ("link2_mass", "link2_center_of_mass", "link2_inertia", "link2_centroidal_inertia"):
+        with pytest.raises(
+            ValueError, match=rf"ballast_mass = 400.0 kg cannot be combined with {name} = 1.5"
+        ):
+            BoomParameters.with_ballast(400.0, **{name: 1.5})
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match=r"ballast_mass = .* kg is not allowed; the range is \[0, inf\)"):
+            BoomParameters.with_ballast(bad)
+
+
+@pytest.mark.parametrize("model", ["thesis", "physical"])
+def test_extra_ballast_raises_the_holding_force_by_its_weight(model: str) -> None:
+    """80 kg more at the stack's centre S: its gravity moment about A over the lever arm dx/dtheta1.
+
+    S lies |DS| = |(l_3/2, y_s)| = 0.13575 m beyond D along the link (eq B.8-B.10, the model's collinear
+    approximation). The model agrees within 1.2e-6 (M3's share in l_cm2 and the spring deflection theta2,
+    which the estimate leaves out); the tolerance is 1e-5 relative.
+    """
+    lever = float(THESIS.geometry.position_per_angle(THETA10))
+    assert STACK_BEYOND_SPRING_POINT == pytest.approx(0.13575, abs=1e-5)
+    for ballast in (240.0, 400.0):
+        expected = extra_holding_force(ballast - 320.0, THETA10, lever)
+        before = static_cylinder_force(THETA10, dataclasses.replace(THESIS, inertia_model=model))
+        after = static_cylinder_force(THETA10, BoomParameters.with_ballast(ballast, inertia_model=model))
+        assert relative(after - before, expected) < 1e-5

@@ -13,9 +13,10 @@ from scipy.integrate import solve_ivp
 from crane_mechanics import BoomMechanics, BoomParameters, static_cylinder_force
 from crane_rigid_boom import RigidBoom, rigid_holding_force
 from crane_rigid_boom import boom_dynamics as rigid_dynamics
+from tests.mechanics.ballast import extra_holding_force, measured_holding_force
 
 THESIS = BoomParameters()
-FMI_OK = 0
+FMI_OK, FMI_DISCARD = 0, 2
 
 
 def force_history(time: float, holding: float) -> float:
@@ -152,3 +153,58 @@ def test_fmu_steps_as_the_model_and_reports_no_spring(crane_fmu, open_fmu):
         )
         assert (angle, velocity) == (boom.state[0], boom.state[2])  # bit for bit
         assert spring == 0.0 and spring_rate == 0.0
+
+
+def test_extra_ballast_raises_the_rigid_holding_force_by_its_weight():
+    """80 kg more or less ballast: the holding force changes by the extra mass's gravity moment over the lever
+    arm (``extra_holding_force``, from the geometry), within 1e-5 relative (the model: 8e-7)."""
+    lever_arm = float(THESIS.geometry.position_per_angle(-0.3))
+    for ballast in (240.0, 400.0):
+        change = rigid_holding_force(-0.3, BoomParameters.with_ballast(ballast)) - rigid_holding_force(
+            -0.3, THESIS
+        )
+        expected = extra_holding_force(ballast - 320.0, -0.3, lever_arm)
+        assert abs(change - expected) < 1e-5 * abs(expected)
+
+
+def test_fmu_ballast_mass_default_is_the_unset_fmu_and_400_kg_needs_its_weight_more(crane_fmu, open_fmu):
+    rigid = crane_fmu("rigid_boom")
+    ballast = {v.name: v for v in read_model_description(str(rigid)).modelVariables}["ballast_mass"]
+    assert (ballast.causality, ballast.unit, float(ballast.start)) == ("parameter", "kg", 320.0)
+    assert (float(ballast.min), float(ballast.max)) == (0.0, 2000.0)
+    # 320 kg set explicitly: every output bit for bit as not set
+    names = list(rigid_dynamics.OUTPUT_NAMES)
+    unset, explicit = open_fmu(rigid, "unset"), open_fmu(rigid, "explicit")
+    unset.start()
+    explicit.start(ballast_mass=320.0)
+    holding = rigid_holding_force(-0.3, THESIS)
+    for k in range(300):
+        force = force_history(k * 1e-3, holding)
+        assert unset.step(k * 1e-3, 1e-3, cylinder_force=force) == FMI_OK
+        assert explicit.step(k * 1e-3, 1e-3, cylinder_force=force) == FMI_OK
+        assert unset.get(*names) == explicit.get(*names)
+    # 400 kg: held by the thesis' holding force plus the extra 80 kg's weight moment over the lever arm
+    expected = extra_holding_force(80.0, -0.3, float(THESIS.geometry.position_per_angle(-0.3)))
+    thesis, _ = measured_holding_force(open_fmu(rigid, "thesis"), holding)
+    heavier, drift = measured_holding_force(
+        open_fmu(rigid, "heavier"), holding + expected, ballast_mass=400.0
+    )
+    assert abs(heavier - thesis - expected) < 1e-5 * expected
+    assert abs(drift) < 1e-8
+    _, sinking = measured_holding_force(open_fmu(rigid, "sinking"), holding, duration=0.2, ballast_mass=400.0)
+    assert sinking < -1e-3
+
+
+@pytest.mark.parametrize(
+    ("values", "named"),
+    [
+        ({"ballast_mass": 400.0, "link2_inertia": 5000.0}, "ballast_mass = 400.0 kg cannot be combined with"),
+        ({"ballast_mass": -1.0}, "ballast_mass = -1.0 is outside its allowed range [0.0, 2000.0] kg"),
+        ({"ballast_mass": 2000.5}, "ballast_mass = 2000.5 is outside its allowed range [0.0, 2000.0] kg"),
+    ],
+)
+def test_fmu_refuses_a_bad_ballast_with_its_name(crane_fmu, open_fmu, capfd, values, named):
+    instance = open_fmu(crane_fmu("rigid_boom"), "bad-ballast")
+    instance.start(**values)
+    assert named in capfd.readouterr().out
+    assert instance.step(0.0, 1e-3, cylinder_force=23_000.0) == FMI_DISCARD

@@ -4,12 +4,25 @@ Shared by the 2-DOF boom FMU (``crane_mechanics_fmu.py``) and the rigid-boom FMU
 interface (docs/interfaces.md) so that either can take the ``mechanics`` place of the crane system.
 """
 
+from collections.abc import Collection
+
 from .boom_geometry import BoomGeometry
-from .parameters import BoomParameters
+from .parameters import THESIS_BALLAST_MASS, BoomParameters
 
 THESIS = BoomParameters()
 GEOMETRY = BoomGeometry()
 LENGTH_RANGE = (1e-6, 100.0)  # allowed range of the geometry lengths [m]
+
+# M4 [kg], the ballast stack (eq B.5): not a BoomParameters field; BoomParameters.with_ballast turns it into
+# the link-2 parameters (eq B.8-B.12). Declared as (name, default, unit, description, minimum, maximum).
+BALLAST_PARAMETER = (
+    "ballast_mass",
+    THESIS_BALLAST_MASS,
+    "kg",
+    "M4, the ballast stack (eq B.5); when not 320 it sets the link2_* parameters (eq B.3, B.8-B.12)",
+    0.0,
+    2000.0,
+)
 
 # (name, default, unit, description, minimum, maximum); the names are the BoomParameters fields.
 PHYSICS_PARAMETERS = [
@@ -133,6 +146,22 @@ OUTPUTS = {
 def geometry_of(values: object) -> BoomGeometry:
     """The cylinder triangle from an object holding the GEOMETRY_PARAMETERS as attributes (an FMU)."""
     return BoomGeometry(**{name: getattr(values, name) for name, _, _ in GEOMETRY_PARAMETERS})
+
+
+def boom_parameters_of(values: object, excluded: Collection[str] = ()) -> BoomParameters:
+    """The constants from an object holding the parameters of this module as attributes (an FMU).
+
+    It holds the GEOMETRY_PARAMETERS, the PHYSICS_PARAMETERS except ``excluded`` (those keep their
+    defaults), ``inertia_model`` and ``ballast_mass`` [kg]; the ballast and the link-2 parameters combine by
+    ``BoomParameters.with_ballast`` (``ValueError`` if both are set, naming them).
+    """
+    physics = {name: getattr(values, name) for name, *_ in PHYSICS_PARAMETERS if name not in excluded}
+    return BoomParameters.with_ballast(
+        float(values.ballast_mass),
+        geometry=geometry_of(values),
+        inertia_model=str(values.inertia_model),
+        **physics,
+    )
 
 
 def initial_motion_outputs(

@@ -10,19 +10,35 @@ Two frozen dataclasses:
 
 The boom is split at the torsion spring in point D (appendix E): link 1 runs from the pivot A to D and holds
 the beam masses M1 (behind A) and M2 (A to D); link 2 is the beam end M3 plus the ballast stack M4.
+
+``BoomParameters.with_ballast`` builds the constants for another ballast stack: M4 sets link 2's mass, centre
+of mass and inertias by the appendix B formulas (``BeamDimensions.link2_parameters``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any
 
 import numpy as np
 
 from .boom_geometry import BoomGeometry
 
-__all__ = ["INERTIA_MODELS", "BeamDimensions", "BoomParameters"]
+__all__ = [
+    "INERTIA_MODELS",
+    "LINK2_FIELDS",
+    "TABULATED_LINK2_CENTER_OF_MASS",
+    "THESIS_BALLAST_MASS",
+    "BeamDimensions",
+    "BoomParameters",
+]
 
 INERTIA_MODELS = ("thesis", "physical")
+THESIS_BALLAST_MASS = 320.0  # M_4 [kg] = 4 x 76 kg + 16 kg (eq B.5)
+TABULATED_LINK2_CENTER_OF_MASS = 0.135  # l_cm2 [m] of appendix A (eq B.10) with M_4 = 320 kg; model notes 12
+# The BoomParameters fields that follow from the ballast stack (BeamDimensions.link2_parameters).
+LINK2_FIELDS = ("link2_mass", "link2_center_of_mass", "link2_inertia", "link2_centroidal_inertia")
 
 
 @dataclass(frozen=True)
@@ -42,7 +58,7 @@ class BeamDimensions:
     section_width: float = 0.150  # l_5
     wall_thickness: float = 0.006  # l_6
     hole_radius: float = 0.040  # r
-    ballast_mass: float = 320.0  # M_4 = 4 x 76 kg + 16 kg (eq B.5)
+    ballast_mass: float = THESIS_BALLAST_MASS  # M_4 = 4 x 76 kg + 16 kg (eq B.5)
 
     @property
     def spring_point_distance(self) -> float:
@@ -97,6 +113,52 @@ class BeamDimensions:
         _, _, end, stack = self.masses()
         return self.ballast_seat_length**2 * end / 3 + (self.ballast_seat_length / 2) ** 2 * stack
 
+    def stack_center_height(self) -> float:
+        """y_s [m], the stack centre's height above the beam axis (l_cm,Ballast,Y + l_10/2 of eq B.9): 0.0829.
+
+        Eq B.7 and B.9 print 0.08 m, but appendix A's stack data (A_1, A_2, l_8, l_10) give 0.156 m for eq B.7
+        alone, so y_s is the height for which eq B.8-B.10 return the tabulated l_cm2 = 0.135 m with the
+        thesis' stack: y_s = sqrt(l_cm2^2 - l_cm2x^2) (M3 + 320 kg) / 320 kg, l_cm2x = l_3 / 2 (eq B.8).
+        """
+        end = self.masses()[2]
+        along = self.ballast_seat_length / 2
+        lateral = math.sqrt(TABULATED_LINK2_CENTER_OF_MASS**2 - along**2)
+        return lateral * (end + THESIS_BALLAST_MASS) / THESIS_BALLAST_MASS
+
+    def link2_center_of_mass(self) -> float:
+        """l_cm2 [m], from D along link 2 (eq B.8-B.10): 0.135 with M4 = 320 kg, l_3 / 2 = 0.1075 without.
+
+        Eq B.8 puts both M3 and the stack's centre l_3 / 2 beyond D, so l_cm2x = l_3 / 2 for every M4; eq B.9
+        gives l_cm2y = M4 y_s / (M3 + M4) (``stack_center_height``), and eq B.10 l_cm2 = |(l_cm2x, l_cm2y)|,
+        which the model takes along the link (the thesis' approximation after eq B.10). Computed as
+        sqrt(l^2 + (l^2 - l_cm2x^2) (k^2 - 1)) with l = 0.135 m and k = l_cm2y / l_cm2y(320 kg), the same
+        number, so that the thesis' stack (k = 1) gives exactly the tabulated 0.135 m.
+        """
+        _, _, end, stack = self.masses()
+        seat = self.beam_length - self.rear_length - self.spring_point_distance  # l_1 - l_2 - |AD| = l_3
+        along = (end * seat / 2 + stack * (seat - self.ballast_seat_length / 2)) / (end + stack)  # eq B.8
+        share = stack / (end + stack)  # eq B.9: l_cm2y = share * y_s
+        scale = share / (THESIS_BALLAST_MASS / (end + THESIS_BALLAST_MASS))
+        tabulated = TABULATED_LINK2_CENTER_OF_MASS
+        return math.sqrt(tabulated**2 + (tabulated**2 - along**2) * (scale**2 - 1.0))  # eq B.10
+
+    def link2_parameters(self) -> dict[str, float]:
+        """The link-2 fields of ``BoomParameters`` (``LINK2_FIELDS``) for this beam and ballast stack.
+
+        link2_mass = M3 + M4 [kg] (eq B.3, B.5), link2_center_of_mass = l_cm2 [m] (eq B.8-B.10),
+        link2_inertia = I_2 about A [kg m^2] (eq B.12), link2_centroidal_inertia [kg m^2] (eq B.12's
+        construction about D). With M4 = 320 kg they are exactly the ``BoomParameters`` defaults; each kg
+        of ballast adds 1 kg, (l_1 - l_2 - l_3/2)^2 = 12.198 kg m^2 about A and (l_3/2)^2 = 0.01156 kg m^2
+        about D.
+        """
+        _, _, end, stack = self.masses()
+        return {
+            "link2_mass": end + stack,
+            "link2_center_of_mass": self.link2_center_of_mass(),
+            "link2_inertia": self.link2_inertia_about_pivot(),
+            "link2_centroidal_inertia": self.link2_inertia_about_spring_point(),
+        }
+
 
 _THESIS_BEAM = BeamDimensions()
 _M1, _M2, _M3, _M4 = _THESIS_BEAM.masses()
@@ -113,7 +175,7 @@ class BoomParameters:
         link1_inertia: I_1 [kg m^2] about A (288.96, eq B.11).
         spring_point_distance: |AD| [m] (3.385).
         link2_mass: m_2 = M3 + M4 [kg] (324.82).
-        link2_center_of_mass: l_cm2 [m], from D along link 2 (0.135, model notes item 12).
+        link2_center_of_mass: l_cm2 [m], from D along link 2 (0.135, eq B.10 and model notes item 12).
         link2_inertia: I_2 [kg m^2] about A (3961.9, eq B.12), used by the ``thesis`` inertia model.
         link2_centroidal_inertia: link 2's own inertia [kg m^2] for the ``physical`` model (3.772, see
             ``BeamDimensions.link2_inertia_about_spring_point``).
@@ -137,7 +199,7 @@ class BoomParameters:
     link1_inertia: float = _THESIS_BEAM.link1_inertia_about_pivot()
     spring_point_distance: float = _THESIS_BEAM.spring_point_distance
     link2_mass: float = _M3 + _M4
-    link2_center_of_mass: float = 0.135
+    link2_center_of_mass: float = TABULATED_LINK2_CENTER_OF_MASS
     link2_inertia: float = _THESIS_BEAM.link2_inertia_about_pivot()
     link2_centroidal_inertia: float = _THESIS_BEAM.link2_inertia_about_spring_point()
     inertia_model: str = "thesis"
@@ -152,6 +214,33 @@ class BoomParameters:
     end_stop_stiffness: float = 1.0e9
     end_stop_damping: float = 2.0e6
     end_stop_transition: float = 1.0e-4
+
+    @classmethod
+    def with_ballast(cls, ballast_mass: float = THESIS_BALLAST_MASS, **values: Any) -> BoomParameters:
+        """The constants with a ballast stack of ``ballast_mass`` [kg] (M4, eq B.5), ``values`` for the rest.
+
+        Link 2 is given either by the ballast or by the ``LINK2_FIELDS``, never by both. A value equal to its
+        default counts as not given. A ballast other than 320 kg sets all four link-2 fields by the appendix B
+        formulas (``BeamDimensions.link2_parameters``); giving one of them as well, with a value other than
+        its default, raises ``ValueError`` naming both. With 320 kg the link-2 fields are as given (the
+        formulas would reproduce their defaults exactly), so ``with_ballast()`` equals ``BoomParameters()``.
+        A negative or non-finite ballast raises ``ValueError``.
+        """
+        if ballast_mass == THESIS_BALLAST_MASS:
+            return cls(**values)
+        if not (math.isfinite(ballast_mass) and ballast_mass >= 0.0):
+            raise ValueError(f"ballast_mass = {ballast_mass!r} kg is not allowed; the range is [0, inf)")
+        defaults = {item.name: item.default for item in fields(cls) if item.name in LINK2_FIELDS}
+        given = [name for name in LINK2_FIELDS if name in values and values[name] != defaults[name]]
+        if given:
+            settings = ", ".join(f"{name} = {values[name]!r}" for name in given)
+            raise ValueError(
+                f"ballast_mass = {ballast_mass!r} kg cannot be combined with {settings}: ballast_mass sets "
+                f"{', '.join(LINK2_FIELDS)}; set either ballast_mass or them, not both (its default "
+                f"{THESIS_BALLAST_MASS!r} kg leaves them free)"
+            )
+        link2 = BeamDimensions(ballast_mass=float(ballast_mass)).link2_parameters()
+        return cls(**{**values, **link2})
 
     def problems(self) -> list[str]:
         """Messages naming every non-physical constant and its allowed range (empty when all are valid)."""
