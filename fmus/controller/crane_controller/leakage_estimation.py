@@ -19,13 +19,14 @@ controller does:
 
 with theta1_dot the filtered derivative of the measured angle and dx/dtheta1 the lever arm (eq 4.41); p_PB is
 measured as p_B (the POCVs are open). The estimate m_hat follows m_measured through a first-order filter (time
-constant ``time_constant``), and only while the reference is at rest and has been for ``REST_SETTLING_TIME``
-(or since the start): then the piston term is a correction for the boom settling on its target (the leakage
-needs about 1 rad/s of motor speed per unit of m at 75 bar, a piston creeping at 0.5 mm/s about 1 rad/s), and
-the oil is no longer being compressed, which eq 7.1 leaves out. The leakage is linear in the pressures, so one
-multiplier serves every operating point: m_hat scales the leakage term of the VFF (eq 7.2), and gives the
-pressure controller and the reopening the leakage-replacing speed they would otherwise have to win from a
-steady error.
+constant ``time_constant``), and only while the reference is at rest: before the first move from the start,
+and after a move once the reference has rested for ``REST_SETTLING_TIME`` and the boom is static
+(``STATIC_ANGULAR_VELOCITY``). Then the piston term is a correction for the boom settling on its target (the
+leakage needs about 1 rad/s of motor speed per unit of m at 75 bar, a piston creeping at 0.5 mm/s about 1
+rad/s), and the oil is no longer being compressed, which eq 7.1 leaves out. The leakage is linear in the
+pressures, so one multiplier serves every operating point: m_hat scales the leakage term of the VFF (eq 7.2),
+and gives the pressure controller and the reopening the leakage-replacing speed they would otherwise have to
+win from a steady error.
 """
 
 from __future__ import annotations
@@ -47,7 +48,15 @@ REST_SETTLING_TIME = 1.5
 
 Right after a move the motor still delivers more than the leakage and the piston's flow: the pressures
 creep for a second or so (at the benchmark's top, 1 s after arrival, m_measured still reads about 1.7 on the
-nominal pump). The start counts as settled: the reference has not moved yet.
+nominal pump). Before the first move there is no such transient: the boom rests as it started.
+"""
+
+STATIC_ANGULAR_VELOCITY = 5.0e-5
+"""[rad/s] after a move the estimate learns only while the filtered |theta1_dot| is below this as well.
+
+The boom settles on its target for seconds after a move (a slow oscillation of about 0.3 mm/s of piston at
+the benchmark's final rest), and the oil compressed meanwhile, which eq 7.1 leaves out, would read as
+leakage (+20 % on the nominal pump). 5e-5 rad/s is about 0.03 mm/s of piston, 0.05 rad/s of motor speed.
 """
 
 REST_ANGULAR_VELOCITY = 5.0e-4

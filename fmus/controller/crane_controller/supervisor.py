@@ -52,6 +52,7 @@ from .leakage_estimation import (
     LEAKAGE_TIME_CONSTANT,
     REST_ANGULAR_VELOCITY,
     REST_SETTLING_TIME,
+    STATIC_ANGULAR_VELOCITY,
     AngularVelocityFilter,
     LeakageEstimator,
 )
@@ -282,8 +283,8 @@ class Supervisor:
         self.leakage_estimator = LeakageEstimator(self.sample_time, settings.leakage_estimate_time_constant)
         self.angular_velocity = AngularVelocityFilter(self.sample_time)
         self._settling_samples = round(REST_SETTLING_TIME / self.sample_time)
-        # consecutive samples with the reference at rest; the start counts as settled (nothing moved yet)
-        self._rest_samples = self._settling_samples
+        self._rest_samples = 0  # consecutive samples with the reference at rest
+        self._reference_has_moved = False  # before the first move the boom rests as it started
         self._ranges = (
             settings.boom_angle_range,
             settings.pressure_range,
@@ -384,7 +385,11 @@ class Supervisor:
         active_holding = measurements.active_holding and not hold_requested
         angular_velocity = self.angular_velocity.update(angle)
         at_rest = abs(angular_velocity) < REST_ANGULAR_VELOCITY
-        self._rest_samples = self._rest_samples + 1 if angular_velocity_reference == 0.0 else 0
+        if angular_velocity_reference == 0.0:
+            self._rest_samples += 1
+        else:
+            self._rest_samples = 0
+            self._reference_has_moved = True
 
         logic = self.logic
         mode = logic.update(time, active_holding, angle_error, p_a, p_pa, fault, at_rest)
@@ -392,8 +397,15 @@ class Supervisor:
         estimator = self.leakage_estimator
         if (
             settings.leakage_estimation
-            and self._rest_samples >= self._settling_samples
             and (mode == _POSITION or mode == _AFTER_HOLD)
+            and self._rest_samples > 0
+            and (
+                not self._reference_has_moved
+                or (
+                    self._rest_samples >= self._settling_samples
+                    and abs(angular_velocity) < STATIC_ANGULAR_VELOCITY
+                )
+            )
         ):
             piston_velocity = _length_rate_per_angle(angle, ab, ac, offset) * angular_velocity  # eq 4.41
             estimator.learn(
@@ -562,6 +574,7 @@ class Supervisor:
             self.leakage_estimator.multiplier,
             *self.angular_velocity.memory(),
             float(self._rest_samples),
+            float(self._reference_has_moved),
         ]
 
     def load_state_vector(self, values: np.ndarray) -> None:
@@ -582,3 +595,4 @@ class Supervisor:
         self.leakage_estimator.multiplier = values[16]
         self.angular_velocity.load_memory(values[17:19])
         self._rest_samples = round(values[19])
+        self._reference_has_moved = bool(values[20])
