@@ -56,7 +56,7 @@ class CraneController(CraneFmu):
 
     sample_time = SAMPLE_TIME
     maximum_step_size = 1.0  # [s] 1000 samples; longer steps are refused
-    model_version = "1"
+    model_version = "2"  # 2: the state holds the timeouts' clocks and the leakage estimate
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -169,7 +169,8 @@ class CraneController(CraneFmu):
             "hold_entry_timeout",
             d.hold_entry_timeout,
             "s",
-            "hold requested this long off target: the POCVs close once the boom is at rest (mode reason 20)",
+            "hold requested this long off target: the POCVs close once the boom rests, or after twice this "
+            "with the reference at rest (mode reason 20)",
             0.01,
             1e4,
         )
@@ -419,8 +420,8 @@ class CraneController(CraneFmu):
             fallback = _FALLBACK_OF_REASON[commands.mode_change_reason]
             self.log(
                 f"t = {time:.3f} s: mode {Mode(previous_mode).name} -> {Mode(commands.mode).name} "
-                f"(reason {commands.mode_change_reason}): {FALLBACK_TEXTS[fallback]}; controller_warning bit "
-                f"{int(fallback)}",
+                f"(reason {commands.mode_change_reason}): {FALLBACK_TEXTS[fallback]}; "
+                f"adds {int(fallback)} to controller_warning",
                 Fmi2Status.warning,
             )
         else:

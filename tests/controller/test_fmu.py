@@ -254,7 +254,7 @@ def test_no_timeout_acts_on_a_boom_that_follows_and_matched_pressures(controller
     assert [change[1:] for change in changes] == [(1, 0, 0), (2, 1, 0), (5, 3, 0)]  # hold, then matched
     assert changes[1][0] == pytest.approx(first, abs=1.5e-3)
     assert changes[2][0] == pytest.approx(last + 1e-3, abs=1.5e-3)
-    assert "timeout" not in capfd.readouterr().out
+    assert "[WARNING]" not in capfd.readouterr().out  # fallbacks log warnings
 
 
 def test_a_biased_angle_sensor_holds_on_the_settled_error_after_the_timeout(controller, capfd):
@@ -266,7 +266,7 @@ def test_a_biased_angle_sensor_holds_on_the_settled_error_after_the_timeout(cont
     assert held[0][0] == pytest.approx(first + 2.0, abs=1.5e-3)
     out = capfd.readouterr().out
     assert "the hold started on a settled angle error after the hold-entry timeout" in out
-    assert "controller_warning bit 1" in out
+    assert "adds 1 to controller_warning" in out
 
 
 def test_an_unreachable_pressure_window_reopens_after_the_timeout(controller, capfd):

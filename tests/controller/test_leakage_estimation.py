@@ -13,6 +13,7 @@ import math
 
 import pytest
 
+from crane_controller.feedforward import velocity_feedforward
 from crane_controller.leakage_estimation import (
     LEAKAGE_TIME_CONSTANT,
     AngularVelocityFilter,
@@ -20,7 +21,7 @@ from crane_controller.leakage_estimation import (
     nominal_leakage_speed,
 )
 from crane_controller.rig_constants import EXTERNAL_LEAKAGE_COEFFICIENT, INTERNAL_LEAKAGE_COEFFICIENT
-from crane_controller.supervisor import ControllerSettings, Measurements, Supervisor
+from crane_controller.supervisor import ControllerError, ControllerSettings, Measurements, Supervisor
 from crane_hydraulics import circuit
 from crane_hydraulics.equilibrium import equilibrium_state
 from crane_hydraulics.parameters import parameter_array
@@ -131,12 +132,43 @@ def test_the_supervisor_learns_during_the_benchmarks_first_rest(multiplier):
 
 
 def test_without_the_option_the_estimate_stays_1_and_the_thesis_vff_is_unchanged():
+    """On a 6.35x pump the thesis' VFF keeps the nominal leakage term (eq 7.2), bit for bit."""
     measurements = rest_measurements(6.35)
     thesis = Supervisor(ControllerSettings(trajectory=1))
     for _ in range(2000):
         commands = thesis.step(measurements)
     assert commands.estimated_leakage_multiplier == 1.0
-    assert commands.leakage_feedforward == 0.0
+    nominal = velocity_feedforward(
+        0.0, measurements.pressure_pump_a, measurements.pressure_b, measurements.pressure_accumulator
+    )
+    assert commands.velocity_feedforward == nominal
+    assert commands.velocity_feedforward * 6.35 == pytest.approx(measurements.motor_speed, rel=1e-3)
+
+
+def test_the_estimate_and_the_timeouts_clocks_survive_a_state_round_trip():
+    """Saved with the estimate half learnt and a hold request pending, restored into a new supervisor: the
+    rest of the run is bit-identical."""
+    settings = ControllerSettings(trajectory=1, leakage_estimation=True, hold_entry_timeout=0.5)
+    first = Supervisor(settings)
+    leaky = rest_measurements(4.5)
+    for _ in range(700):  # 0.7 s of the first rest: m_hat on its way to 4.5
+        first.step(leaky)
+    saved = first.state_vector()
+    assert 1.0 < first.leakage_estimator.multiplier < 4.5
+    biased = leaky._replace(active_holding=False, boom_angle=-0.296)  # AHI = 0, 4 mrad off: the clock runs
+    reference = [first.step(biased) for _ in range(1500)]
+    second = Supervisor(settings)
+    second.load_state_vector(saved)
+    again = [second.step(biased) for _ in range(1500)]
+    assert again == reference
+    assert reference[-1].mode == 2 and reference[-1].mode_change_reason == 20  # held after the 0.5 s timeout
+    assert reference[-1].controller_warning == 1
+
+
+def test_a_state_of_another_length_is_refused_with_a_message():
+    supervisor = Supervisor(ControllerSettings(trajectory=1))
+    with pytest.raises(ControllerError, match="the saved controller state has 14 values"):
+        supervisor.load_state_vector(supervisor.state_vector()[:14])
 
 
 def test_angular_velocity_filter_reads_a_ramp():

@@ -234,6 +234,15 @@ def test_hold_entry_waits_for_a_settled_boom_then_holds_at_twice_the_timeout():
     assert logic.reason == Reason.HOLD_ENTRY_TIMEOUT
 
 
+def test_the_fallback_never_closes_the_pocvs_while_the_reference_moves():
+    logic = _logic(hold_entry_timeout=1.0)
+    logic.update(10.0, False, 0.01, P_A, P_A, reference_at_rest=False)
+    for time in (11.0, 12.0, 15.0):  # past the timeout and twice it, boom settled or not
+        assert logic.update(time, False, 0.01, P_A, P_A, angle_settled=True, reference_at_rest=False) == 1
+        assert logic.update(time, False, 0.01, P_A, P_A, angle_settled=False, reference_at_rest=False) == 1
+    assert logic.update(15.001, False, 0.01, P_A, P_A, angle_settled=True, reference_at_rest=True) == 2
+
+
 def test_a_withdrawn_hold_request_restarts_the_hold_entry_clock():
     logic = _logic(hold_entry_timeout=2.0)
     logic.update(10.0, False, 0.003, P_A, P_A, angle_settled=True)

@@ -35,7 +35,6 @@ from .rig_constants import (
     DISPLACEMENT_PER_RADIAN,
     EXTERNAL_LEAKAGE_COEFFICIENT,
     INTERNAL_LEAKAGE_COEFFICIENT,
-    PASCAL_PER_BAR,
     PISTON_AREA,
     VOLUMETRIC_EFFICIENCY,
 )
@@ -65,8 +64,9 @@ REST_ANGULAR_VELOCITY = 5.0e-4
 ANGULAR_VELOCITY_TIME_CONSTANT = 0.05
 """[s] of the first-order filter on the differentiated boom angle."""
 
-MINIMUM_LEAKAGE_PRESSURE = 5.0 * PASCAL_PER_BAR
-"""[Pa] below this p_PA - p_acc the leakage is too small to measure: the estimate holds."""
+MINIMUM_LEAKAGE_SPEED = 0.1
+"""[rad/s] below this nominal leakage speed (p_PA about 7 bar above p_acc and p_B) the leakage is too small to
+measure, and a p_B above p_PA would turn the reading's sign: the estimate holds."""
 
 LARGEST_MULTIPLIER = 20.0
 """m_measured is limited to [0, this]: a sensor glitch cannot throw the estimate far."""
@@ -136,9 +136,9 @@ class LeakageEstimator:
         ``motor_speed`` omega_act [rad/s]; ``piston_velocity`` x_dot [m/s] (from the measured angle);
         pressures p_PA, p_PB (= p_B), p_acc [Pa].
         """
-        if pump_pressure_a - accumulator_pressure < MINIMUM_LEAKAGE_PRESSURE:
-            return self.multiplier
         nominal = nominal_leakage_speed(pump_pressure_a, pump_pressure_b, accumulator_pressure)
+        if not nominal >= MINIMUM_LEAKAGE_SPEED:  # also NaN
+            return self.multiplier
         piston_speed = piston_velocity * PISTON_AREA / (DISPLACEMENT_PER_RADIAN * VOLUMETRIC_EFFICIENCY)
         measured = min(max((motor_speed - piston_speed) / nominal, 0.0), LARGEST_MULTIPLIER)
         self.multiplier += self._factor * (measured - self.multiplier)

@@ -33,21 +33,22 @@ the conditions to *enter* a mode:
 No mode waits for ever (beyond the thesis, which gives no way out of a condition that is never met, for
 example a pressure controller whose steady offset exceeds the 2 bar window on a worn pump). Each wait on a
 measured condition has a timeout and a fallback that still completes the cycle safely; each fallback sets a
-bit of ``warnings`` (the FMU output ``controller_warning``) and has its own reason code:
+value to ``warnings`` (the FMU output ``controller_warning``; 1, 2: each a bit) and has its own reason code:
 
 * POSITION -> HOLDING on a *settled* error: when passive holding has been requested for
   ``hold_entry_timeout`` and the angle error has still not come within the tolerance, the POCVs close as
-  soon as the boom is at rest (``angle_settled``, a filtered |theta1_dot| below a threshold, computed by the
-  supervisor), and at the latest after twice the timeout (reason 20, warning bit 1). Closing the POCVs on a
-  boom at rest holds it where it is, a few mrad off the target.
+  soon as the reference rests and the boom is at rest (``angle_settled``, a filtered |theta1_dot| below a
+  threshold, computed by the supervisor), and, if the boom never comes to rest, after twice the timeout
+  with the reference at rest (reason 20, warning value 1). Closing the POCVs on a boom at rest holds it
+  where it is, a few mrad off the target; while the reference moves the POCVs never close.
 * PRESSURE -> REOPENING / POSITION_AFTER_HOLD after ``pressure_build_up_timeout`` with the pressures still
-  more than 2 bar apart (reason 21, warning bit 2): the POCVs open on the pressure reached, and the
+  more than 2 bar apart (reason 21, warning value 2): the POCVs open on the pressure reached, and the
   reopening is the bounded one below, with the selected feed-forward.
 * REOPENING -> POSITION_AFTER_HOLD at ``reopening_max_duration`` when p_A has not recovered (reason 22).
   The thesis gives interval 4 no end condition, so this bound has always been there, and it is the usual
   end, not a fallback: p_A,con is stored while the boom still carries the friction of its approach, and at
   rest after the reopening p_A settles a few bar lower (about 3 bar in the nominal benchmark), outside the
-  2 bar window. It sets no warning bit.
+  2 bar window. It adds no warning.
 
 HOLDING -> PRESSURE waits on the operator (AHI = 1), not on a measurement: it happens in the first sample
 with AHI = 1, so it needs no timeout. At the model's nominal parameters no thesis scenario reaches a timeout
@@ -108,7 +109,7 @@ class Fallback(IntEnum):
 
     NONE = 0
     HOLD_ON_SETTLED_ERROR = 1  # reason 20
-    PRESSURE_NOT_MATCHED = 2  # reason 21
+    PRESSURE_NOT_MATCHED = 2  # reason 21 (the values add up: 3 = both)
 
 
 FALLBACK_TEXTS = {
@@ -223,13 +224,14 @@ class ModeLogic:
         pump_pressure: float,
         sensor_fault: int = -1,
         angle_settled: bool = False,
+        reference_at_rest: bool = True,
     ) -> int:
         """Advance the logic for this sample and return the mode (an int value of :class:`Mode`).
 
         ``time`` [s]; ``active_holding`` the AHI; ``angle_error`` theta1_ref - theta1 [rad];
         ``chamber_pressure`` p_A and ``pump_pressure`` p_PA [Pa]; ``sensor_fault`` the index into
         SENSOR_NAMES of a measurement out of range (-1: none); ``angle_settled`` whether the boom is at rest
-        (for the hold-entry fallback).
+        and ``reference_at_rest`` whether theta1_ref is (both for the hold-entry fallback).
         """
         mode = self.mode
         if mode == _SAFE:
@@ -261,7 +263,11 @@ class ModeLogic:
                 else:
                     waited = time - self.hold_request_time + TIME_TOLERANCE
                     timeout = settings.hold_entry_timeout
-                    if waited >= timeout and (angle_settled or waited >= 2.0 * timeout):
+                    if (
+                        reference_at_rest
+                        and waited >= timeout
+                        and (angle_settled or waited >= 2.0 * timeout)
+                    ):
                         self.warnings |= _HOLD_ON_SETTLED_ERROR
                         self._close(Reason.HOLD_ENTRY_TIMEOUT, time, chamber_pressure)
         elif mode == _HOLDING:

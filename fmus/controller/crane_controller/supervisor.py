@@ -392,12 +392,15 @@ class Supervisor:
             self._reference_has_moved = True
 
         logic = self.logic
-        mode = logic.update(time, active_holding, angle_error, p_a, p_pa, fault, at_rest)
+        mode = logic.update(
+            time, active_holding, angle_error, p_a, p_pa, fault, at_rest, angular_velocity_reference == 0.0
+        )
         valves_open = logic.valves_open(time)
         estimator = self.leakage_estimator
         if (
             settings.leakage_estimation
             and (mode == _POSITION or mode == _AFTER_HOLD)
+            and self._valves_were_open  # not in the sample the POCVs reopen (the clock restarts there)
             and self._rest_samples > 0
             and (
                 not self._reference_has_moved
@@ -430,6 +433,7 @@ class Supervisor:
                 )
         if valves_open and not self._valves_were_open:
             self.pressure_feedback.settle(hppf_input)  # HPPF restarts without a kick
+            self._rest_samples = 0  # the pressures settle after a reopening as after a move
         self._valves_were_open = valves_open
 
         if mode == _POSITION or mode == _AFTER_HOLD:
@@ -578,8 +582,14 @@ class Supervisor:
         ]
 
     def load_state_vector(self, values: np.ndarray) -> None:
-        """Restore :meth:`state_vector`."""
+        """Restore :meth:`state_vector`; a vector of another length (another version) is refused."""
         values = [float(v) for v in values]
+        expected = len(self.memory())
+        if len(values) != expected:
+            raise ControllerError(
+                f"the saved controller state has {len(values)} values, this controller's has {expected} "
+                "(a state saved by another version of the controller)"
+            )
         self.sample_count = round(values[0])
         self.position_controller.load_memory(values[1])
         self.pressure_feedback.load_memory(values[2])
