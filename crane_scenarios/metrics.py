@@ -6,7 +6,10 @@ implements the contract. Definitions:
 ``mean_abs_position_error_mm``, ``max_abs_position_error_mm``
     |x - x_ref| (``mechanics.cylinder_position`` against ``controller.cylinder_position_reference``) over the
     tracking intervals: the rows in controller mode 1 (position) or 5 (position after the hold), from the
-    controller's first sample on (row 0 holds the controller's start values, not a sample).
+    controller's first sample on (row 0 holds the controller's start values, not a sample). They cover only
+    the rows the run had in those modes: a run that never reopens the POCVs has no mode 5 rows, and its
+    figures cover the part before the hold only; ``tracking_error_covers`` of :mod:`crane_scenarios.cycle`
+    says which part, and the runner prints it with the figures whenever the cycle did not complete.
 ``position_drop_mm``, ``pressure_drop_bar``
     At the POCV reopening (the first ``controller.pocv_open`` false -> true after a hold, at t_r): the largest
     x_ref - x and the largest p_A(t_r) - p_A within ``REOPENING_WINDOW_S`` after t_r. ``None`` without a

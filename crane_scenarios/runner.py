@@ -2,8 +2,9 @@
 
 ``python -m master run NAME [--out DIR] [--set ...] [--fmu ...] [--plot]`` calls :func:`run_scenario`. The
 run writes what ``simulate`` writes (``results.csv``, ``summary.json``) and adds the scenario, its figures of
-merit and, with ``plot``, ``scenario.png``, ``reopening.png`` and ``report.md`` to the same folder. A failed
-or interrupted run still gets its metrics over the rows it computed.
+merit, which stages of the hold cycle it went through, the hard demands and the controller's fallbacks
+(:mod:`crane_scenarios.cycle`) and, with ``plot``, ``scenario.png``, ``reopening.png`` and ``report.md`` to
+the same folder. A failed or interrupted run still gets its metrics over the rows it computed, and says so.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from crane_scenarios.cycle import DEMANDS, STAGES, WARNING_COLUMN, default_stages, evaluate_run
 from crane_scenarios.metrics import REQUIRED, crane_metrics
 from crane_scenarios.scenario import Scenario, load_scenario
 from master.errors import MasterError
@@ -27,6 +29,7 @@ METRIC_LABELS = {
     "energy_in_J": ("motor energy delivered", "J"),
     "energy_recovered_J": ("motor energy recovered", "J"),
 }
+TRACKING_FIGURES = ("mean_abs_position_error_mm", "max_abs_position_error_mm")
 
 
 def run_scenario(
@@ -44,7 +47,10 @@ def run_scenario(
 ) -> tuple[SimulationResult, dict[str, float | None], Scenario]:
     """Run the scenario ``name``; ``parameters`` override its own, ``system`` its system file.
 
-    Returns the result, the figures of merit and the scenario.
+    Returns the result, the figures of merit and the scenario. ``result.summary`` (and ``summary.json``) also
+    holds the scenario's name and the fields of :data:`crane_scenarios.cycle.SUMMARY_FIELDS`: the stages the
+    scenario describes (its file's ``stages``, else :func:`~crane_scenarios.cycle.default_stages` of the
+    parameters with the overrides) and which of them the run went through, the hard demands, the fallbacks.
     """
     scenario = load_scenario(name)
     system = Path(system) if system is not None else scenario.system
@@ -74,8 +80,21 @@ def run_scenario(
             file=str(scenario.file),
         )
     metrics = crane_metrics(result.column, step) if len(result.values) > 1 else dict.fromkeys(METRIC_LABELS)
+    expected = scenario.stages if scenario.stages is not None else default_stages(values)
+    labels = [c.label for c in result.columns] if len(result.values) else []
+    verdict = evaluate_run(result.column, labels, step, metrics, expected, values)
+    if result.status != "completed" and verdict["tracking_error_covers"] is not None:
+        verdict["tracking_error_covers"] += (
+            f", up to t = {result.summary['end_time_s']:.6g} s where the run stopped ({result.status})"
+        )
     result.summary.update(
-        {"scenario": name, "scenario_description": scenario.description, "thesis": scenario.thesis, **metrics}
+        {
+            "scenario": name,
+            "scenario_description": scenario.description,
+            "thesis": scenario.thesis,
+            **metrics,
+            **verdict,
+        }
     )
     if out_dir is not None:
         out = Path(out_dir)
@@ -83,20 +102,112 @@ def run_scenario(
         if plot and len(result.values) > 2:
             from crane_scenarios.figures import scenario_figures
 
-            for path in scenario_figures(result.column, name, out):
+            title = name
+            if result.summary["cycle_completed"] is False:
+                title += " (cycle NOT completed: missing " + ", ".join(result.summary["missing_stages"]) + ")"
+            for path in scenario_figures(result.column, title, out):
                 result.files[path.stem] = path
             result.files["report"] = out / "report.md"
             atomic_write_text(result.files["report"], report(scenario, result, metrics))
     return result, metrics, scenario
 
 
-def metrics_table(metrics: dict[str, float | None]) -> list[tuple[str, str]]:
-    """(label, value with unit) rows for printing."""
+def partial_tracking(summary: dict[str, Any] | None) -> str | None:
+    """What the tracking figures cover when that is not the whole cycle of a completed run, else None."""
+    if summary is None or summary.get("tracking_error_covers") is None:
+        return None
+    if summary.get("cycle_completed") is False or summary.get("status", "completed") != "completed":
+        return summary["tracking_error_covers"]
+    return None
+
+
+def metrics_table(
+    metrics: dict[str, float | None], summary: dict[str, Any] | None = None
+) -> list[tuple[str, str]]:
+    """(label, value with unit) rows for printing; with the run's ``summary``, a tracking figure over part of
+    the run says which part."""
     rows = []
+    partial = partial_tracking(summary)
     for key, (label, unit) in METRIC_LABELS.items():
         value = metrics.get(key)
-        rows.append((label, "-" if value is None else f"{value:.3f} {unit}"))
+        text = "-" if value is None else f"{value:.3f} {unit}"
+        if partial is not None and key in TRACKING_FIGURES and value is not None:
+            text += f" (over {partial})"
+        rows.append((label, text))
     return rows
+
+
+def _demand_outcome(summary: dict[str, Any], name: str) -> str:
+    """A failed demand with its figure: ``mean |x - x_ref| <= 1 mm: 1.050 mm``."""
+    demand = next(d for d in DEMANDS if d.name == name)
+    value = summary.get(demand.figure)
+    if value is not None:
+        return f"{demand.text}: {value:.3f} mm"
+    missing = "the POCVs did not reopen" if demand.figure == "position_drop_mm" else "no tracking rows"
+    return f"{demand.text}: no figure, {missing}"
+
+
+def verdict_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
+    """(label, value) rows for printing: the stages, the cycle, the hard demands, the fallbacks."""
+    expected = summary.get("expected_stages", [])
+    times = summary.get("stage_times_s", {})
+    stages = [
+        f"{stage} {times[stage]:.3f} s" if times.get(stage) is not None else f"{stage} MISSING"
+        for stage in STAGES
+        if stage in expected or times.get(stage) is not None
+    ]
+    completed = summary.get("cycle_completed")
+    if completed is None:
+        cycle = "no stages expected (the scenario describes no hold cycle)"
+    elif completed:
+        cycle = "completed"
+    else:
+        cycle = "NOT completed: missing " + ", ".join(summary["missing_stages"])
+    met = summary.get("demands_met")
+    applicable = [d for d in DEMANDS if summary.get(f"demand_{d.name}") is not None]
+    if met is None:
+        demands = "not applicable (open loop)"
+    elif met:
+        demands = "met (" + "; ".join(d.text for d in applicable) + ")"
+    else:
+        demands = "NOT met: " + "; ".join(_demand_outcome(summary, n) for n in summary["failed_demands"])
+    fallbacks = summary.get("fallbacks")
+    return [
+        ("stages", ", ".join(stages) or "-"),
+        ("cycle", cycle),
+        ("hard demands", demands),
+        (
+            "controller fallbacks",
+            f"unknown ({WARNING_COLUMN} not recorded)"
+            if fallbacks is None
+            else ", ".join(fallbacks) or "none",
+        ),
+    ]
+
+
+def verdict_warnings(summary: dict[str, Any]) -> list[str]:
+    """The WARNING lines of a run whose cycle did not complete or that missed a hard demand."""
+    lines = []
+    if summary.get("cycle_completed") is False:
+        line = "the cycle did not complete: missing " + ", ".join(summary["missing_stages"])
+        if summary.get("tracking_error_covers"):
+            line += f"; the tracking error covers {summary['tracking_error_covers']}"
+        lines.append(f"WARNING: {line}")
+    if summary.get("demands_met") is False:
+        failed = "; ".join(_demand_outcome(summary, name) for name in summary["failed_demands"])
+        lines.append(f"WARNING: hard demands not met: {failed}")
+    return lines
+
+
+def unmet_requirements(summary: dict[str, Any]) -> list[str]:
+    """Why ``run --require-demands`` fails: the cycle did not complete, a demand was missed (empty: it
+    passes; a scenario that expects no stages, or to which no demand applies, passes on that count)."""
+    reasons = []
+    if summary.get("cycle_completed") is False:
+        reasons.append("the cycle did not complete (missing " + ", ".join(summary["missing_stages"]) + ")")
+    if summary.get("demands_met") is False:
+        reasons.append("hard demands not met (" + ", ".join(summary["failed_demands"]) + ")")
+    return reasons
 
 
 def _escape_pipes(text: str) -> str:
@@ -120,8 +231,13 @@ def report(scenario: Scenario, result: SimulationResult, metrics: dict[str, floa
         "",
         "| figure of merit | value |",
         "|---|---|",
-        *(f"| {_escape_pipes(label)} | {value} |" for label, value in metrics_table(metrics)),
+        *(f"| {_escape_pipes(label)} | {value} |" for label, value in metrics_table(metrics, summary)),
         "",
+        "| cycle and demands | |",
+        "|---|---|",
+        *(f"| {label} | {_escape_pipes(value)} |" for label, value in verdict_rows(summary)),
+        "",
+        *(f"**{line}**\n" for line in verdict_warnings(summary)),
         "Parameters: " + ", ".join(f"`{key} = {value}`" for key, value in summary["parameters"].items()),
         "",
         "![the run](scenario.png)",

@@ -6,9 +6,14 @@ A scenario file says what to run on the crane system and nothing about how the m
     thesis = "chapter 9 test 4"
     stop_time = 37.0              # s
     # optional: system = "build/crane.ssp", step_size = 0.001, coupling = "gauss-seidel"
+    # optional: stages = ["hold", "reopening", "move_down", "final_rest"]   # the cycle it describes
 
     [parameters]                  # start values, as with --set: "component.variable" = value
     "controller.trajectory" = 0
+
+``stages`` lists the stages of the hold cycle the scenario describes (:data:`crane_scenarios.cycle.STAGES`);
+without it they follow from the parameters (:func:`crane_scenarios.cycle.default_stages`). An empty list
+says the scenario describes no cycle.
 
 Every scenario starts at rest in equilibrium at theta1 = -0.3 rad: ``build/crane.ssp`` binds the hydraulics'
 rest state to the cylinder force that holds the boom there (see ``build.py``).
@@ -20,11 +25,12 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from crane_scenarios.cycle import STAGES
 from master.errors import MasterError
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO_FOLDER = ROOT / "scenarios"
-KNOWN_KEYS = {"description", "thesis", "stop_time", "step_size", "coupling", "system", "parameters"}
+KNOWN_KEYS = {"description", "thesis", "stop_time", "step_size", "coupling", "system", "parameters", "stages"}
 
 
 @dataclass(frozen=True)
@@ -40,6 +46,7 @@ class Scenario:
     step_size: float = 1e-3
     coupling: str = "gauss-seidel"
     file: Path | None = None
+    stages: tuple[str, ...] | None = None  # the file's ``stages``; None: derived from the parameters
 
 
 def scenario_names(folder: Path = SCENARIO_FOLDER) -> list[str]:
@@ -75,6 +82,15 @@ def load_scenario(name: str, folder: Path = SCENARIO_FOLDER) -> Scenario:
                 "Boolean or a string",
                 file=str(path),
             )
+    stages = content.get("stages")  # kept in the order of STAGES
+    if stages is not None:
+        if not isinstance(stages, list) or any(stage not in STAGES for stage in stages):
+            raise MasterError(
+                f"stages = {stages!r}: expected a list of the stages {', '.join(STAGES)}", file=str(path)
+            )
+        if len(set(stages)) != len(stages):
+            raise MasterError(f"stages = {stages!r}: a stage is listed twice", file=str(path))
+        stages = tuple(stage for stage in STAGES if stage in stages)
     system = Path(content.get("system", "build/crane.ssp"))
     return Scenario(
         name=name,
@@ -86,4 +102,5 @@ def load_scenario(name: str, folder: Path = SCENARIO_FOLDER) -> Scenario:
         step_size=float(content.get("step_size", 1e-3)),
         coupling=str(content.get("coupling", "gauss-seidel")),
         file=path,
+        stages=stages,
     )

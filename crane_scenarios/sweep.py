@@ -22,9 +22,11 @@ A sweep file (TOML, see docs/sweep.md) names a scenario and the values to run it
     group = "controller.position_controller"
 
 Each run is ``python -m master run SCENARIO --set ...`` in a child process of a Dask worker
-(:mod:`master.sweep`); its row in ``DIR/sweep.csv`` holds the run id, the swept values, the status and the
-scenario's figures of merit (:mod:`crane_scenarios.metrics`). ``DIR/sweep.png`` plots the tracking error and
-the drops at the POCV reopening against the ``x`` parameter.
+(:mod:`master.sweep`); its row in ``DIR/sweep.csv`` holds the run id, the swept values, the status, the
+scenario's figures of merit (:mod:`crane_scenarios.metrics`) and whether the run went through the hold cycle
+its scenario describes, met the hard demands and which controller fallbacks acted
+(:data:`crane_scenarios.cycle.SWEEP_FIELDS`). ``DIR/sweep.png`` plots the tracking error and the drops at the
+POCV reopening against the ``x`` parameter, with a red cross on each run whose cycle did not complete.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from crane_scenarios.cycle import SWEEP_FIELDS
 from crane_scenarios.runner import METRIC_LABELS
 from crane_scenarios.scenario import SCENARIO_FOLDER, Scenario, load_scenario
 from master.errors import MasterError
@@ -55,7 +58,7 @@ from master.sweep import (
 
 SWEEP_FOLDER = SCENARIO_FOLDER / "sweeps"
 KNOWN_KEYS = {"description", "scenario", "stop_time", "parameters", "grid", "sample", "plot"}
-FIGURES = (*METRIC_LABELS, *RUN_FIGURES)
+FIGURES = (*METRIC_LABELS, *SWEEP_FIELDS, *RUN_FIGURES)
 MAX_GROUPS = 10  # sweep.png draws one line per value of its group parameter, up to this many by default
 PLOTTED = (
     ("mean_abs_position_error_mm", "mean |x - x_ref| while tracking [mm]"),
@@ -249,8 +252,10 @@ def plot_sweep(
 ) -> Path | None:
     """The tracking error and the drops at the reopening against ``x``, one line per ``group`` value.
 
-    Only ``ok`` rows are drawn, and a dotted line where every run at an ``x`` value failed; returns None (and
-    writes nothing) without an ok row or a numeric ``x``.
+    Only ``ok`` rows are drawn, and a dotted line where every run at an ``x`` value failed. A run whose cycle
+    did not complete (``cycle_completed`` false: its tracking error covers part of the run only, its drops
+    may be missing) is a red cross, off the lines. Returns None (and writes nothing) without an ok row or a
+    numeric ``x``.
     """
     done = [row for row in rows if row["status"] == STATUS_OK and _is_number(row.get(x))]
     if x is None or not done:
@@ -266,21 +271,39 @@ def plot_sweep(
     for row in done:
         groups.setdefault(row.get(group) if group else None, []).append(row)
     figure, axes = plt.subplots(len(PLOTTED), 1, figsize=(7.5, 2.6 * len(PLOTTED)), sharex=True)
+    incomplete = [row for row in done if row.get("cycle_completed") is False]
     for axis, (key, label) in zip(axes, PLOTTED, strict=True):
         for value, members in sorted(groups.items(), key=lambda item: str(item[0])):
-            points = sorted((row[x], row[key]) for row in members if _is_number(row.get(key)))
+            points = sorted(
+                (row[x], row[key])
+                for row in members
+                if _is_number(row.get(key)) and row.get("cycle_completed") is not False
+            )
             if points:
                 axis.plot(
                     *zip(*points, strict=True),
                     marker="o",
                     label=None if group is None else f"{group} = {value}",
                 )
+        crosses = [(row[x], row[key]) for row in incomplete if _is_number(row.get(key))]
+        if crosses:
+            axis.plot(
+                *zip(*crosses, strict=True),
+                linestyle="none",
+                marker="x",
+                markersize=8,
+                color="tab:red",
+                label="cycle incomplete (figure over part of the run)",
+            )
         for value in failed:
             axis.axvline(value, color="tab:red", alpha=0.4, linestyle=":")
         axis.set_ylabel(label, fontsize=8)
         axis.grid(True, alpha=0.3)
-    axes[-1].set_xlabel(x + ("" if not failed else "  (dotted: every run at this value failed)"))
-    if group is not None and axes[0].get_legend_handles_labels()[0]:
+    notes = ["dotted: every run at this value failed"] if failed else []
+    if incomplete:
+        notes.append(f"red crosses: {len(incomplete)} runs did not complete the cycle")
+    axes[-1].set_xlabel(x + (f"  ({'; '.join(notes)})" if notes else ""))
+    if (group is not None or incomplete) and axes[0].get_legend_handles_labels()[0]:
         axes[0].legend(fontsize=7)
     if title:
         figure.suptitle(title, fontsize=9)

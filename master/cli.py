@@ -7,7 +7,9 @@
 
 Exit codes: 0 the run completed; 1 the run failed during stepping (results up to the failure are written);
 2 bad input (a file, component, variable or option; nothing was run); 3 an internal error of the master
-(with its traceback); 130 interrupted by SIGINT or SIGTERM (results so far are written). For ``sweep``: 0
+(with its traceback); 4 ``run --require-demands`` only: the run completed but its hold cycle did not
+complete or it missed a hard demand of chapter 3 (docs/scenarios.md); 130 interrupted by SIGINT or SIGTERM
+(results so far are written). For ``sweep``: 0
 every run completed, 1 at least one run failed (its row says why), 2 a bad sweep file, 130 interrupted.
 
 The process ends with ``os._exit`` after flushing its output: pythonfmu 0.7 can abort the interpreter's
@@ -28,6 +30,7 @@ from master.algorithm import COUPLINGS
 from master.errors import MasterError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL_ERROR, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+EXIT_DEMANDS_NOT_MET = 4  # run --require-demands: the cycle did not complete or a hard demand was missed
 
 
 def _add_run_options(command: argparse.ArgumentParser, defaults_from: str) -> None:
@@ -97,6 +100,12 @@ def build_parser() -> argparse.ArgumentParser:
     run = commands.add_parser("run", help="run a crane scenario by name and print its figures of merit")
     run.add_argument("name", help="the scenario (see `python -m master list`)")
     run.add_argument("--system", default=None, help="another crane system file (default: the scenario's)")
+    run.add_argument(
+        "--require-demands",
+        action="store_true",
+        help=f"exit with {EXIT_DEMANDS_NOT_MET} if the run completed but its hold cycle did not, or it "
+        "missed a hard demand (mean error <= 1 mm, max <= 10 mm, drop at reopening < 1 mm)",
+    )
     _add_run_options(run, "default: the scenario's")
     sweep = commands.add_parser(
         "sweep", help="run a parameter sweep of a crane scenario on Dask, one row per run (docs/sweep.md)"
@@ -173,7 +182,15 @@ def run_list() -> int:
 
 
 def run_scenario_command(arguments: argparse.Namespace) -> int:
-    from crane_scenarios.runner import metrics_table, run_scenario
+    """``run``: the scenario, its figures of merit, cycle and demands; the exit code of its status, or
+    EXIT_DEMANDS_NOT_MET with ``--require-demands`` when the completed run missed its cycle or a demand."""
+    from crane_scenarios.runner import (
+        metrics_table,
+        run_scenario,
+        unmet_requirements,
+        verdict_rows,
+        verdict_warnings,
+    )
 
     result, metrics, scenario = run_scenario(
         arguments.name,
@@ -189,8 +206,17 @@ def run_scenario_command(arguments: argparse.Namespace) -> int:
         system=arguments.system,
     )
     print(f"{scenario.name}: {scenario.description}")
-    print_table(metrics_table(metrics) + summary_rows(result.summary, result.files))
-    return finish(result)
+    summary = result.summary
+    print_table(metrics_table(metrics, summary) + verdict_rows(summary) + summary_rows(summary, result.files))
+    for line in verdict_warnings(summary):
+        print(line)
+    sys.stdout.flush()
+    code = finish(result)
+    unmet = unmet_requirements(summary)
+    if code == EXIT_OK and arguments.require_demands and unmet:
+        print(f"error: --require-demands: {'; '.join(unmet)}", file=sys.stderr)
+        return EXIT_DEMANDS_NOT_MET
+    return code
 
 
 def run_sweep_command(arguments: argparse.Namespace) -> int:

@@ -84,3 +84,50 @@ def test_open_loop_validation_runs_at_plus_minus_50_rpm(scenario_run):
     assert 50.0 <= metrics["peak_motor_speed_rpm"] < 60.0  # the drive's second-order overshoot (zeta 0.5)
     pressure = result.column("hydraulics.pressure_A")
     assert 60e5 < pressure.min() and pressure.max() < 90e5  # notes: about 69-80 bar
+
+
+def test_the_nominal_benchmark_completes_its_cycle_and_meets_the_hard_demands(scenario_run):
+    """Chapters 3 and 9-11: hold, pressure build-up, reopening, move down and final rest, all demands met."""
+    result, _ = scenario_run("benchmark")
+    assert result.summary["cycle_completed"] is True, result.summary["missing_stages"]
+    assert result.summary["demands_met"] is True, result.summary["failed_demands"]
+
+
+def test_the_stage_report_of_a_leaky_pump_agrees_with_its_modes(run_cli_main, tmp_path):
+    """At 3x pump leakage the controller may or may not get the POCVs open again (it depends on the
+    controller's fallbacks); whichever it does, the summary's stages must say what the mode column shows, and
+    --require-demands must exit accordingly."""
+    import csv
+    import json
+
+    import numpy as np
+
+    from master.cli import EXIT_DEMANDS_NOT_MET, EXIT_OK
+
+    process = run_cli_main(
+        "run",
+        "benchmark",
+        "--set",
+        "hydraulics.pump_leakage_multiplier=3",
+        "--require-demands",
+        "--no-progress",
+        "--out",
+        str(tmp_path),
+    )
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "completed", process.stderr
+    with open(tmp_path / "results.csv", newline="") as stream:
+        rows = list(csv.reader(stream))
+    columns = dict(zip(rows[0], np.array(rows[1:], dtype=float).T, strict=True))
+    mode, pocv_open = columns["controller.mode"][1:], columns["controller.pocv_open"][1:] > 0.5
+    missing = summary["missing_stages"]
+    assert summary["cycle_completed"] is (not missing)
+    held = np.flatnonzero(mode == 2)
+    assert ("hold" in missing) is (held.size == 0)
+    reopened = held.size > 0 and bool(np.any(pocv_open[held[0] :] & np.isin(mode[held[0] :], (4, 5))))
+    assert ("reopening" in missing) is (not reopened)
+    if mode[-1] == 3:  # still building up pressure at the end: the boom never came down
+        assert {"reopening", "move_down", "final_rest"} <= set(missing)
+    failed = summary["cycle_completed"] is False or summary["demands_met"] is False
+    assert process.returncode == (EXIT_DEMANDS_NOT_MET if failed else EXIT_OK), process.stderr
+    assert ("WARNING" in process.stdout) is failed
