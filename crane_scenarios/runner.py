@@ -15,6 +15,7 @@ from typing import Any
 from crane_scenarios.cycle import DEMANDS, STAGES, WARNING_COLUMN, default_stages, evaluate_run
 from crane_scenarios.metrics import REQUIRED, crane_metrics
 from crane_scenarios.scenario import Scenario, load_scenario
+from crane_scenarios.start_state import start_at_rest
 from master.errors import MasterError
 from master.observer import atomic_write_text, write_json
 from master.simulation import SimulationResult, simulate
@@ -58,7 +59,8 @@ def run_scenario(
         raise MasterError(
             "the crane system does not exist yet: run `python build.py` first", file=str(system)
         )
-    values = {**scenario.parameters, **(parameters or {})}
+    # a changed ballast or start angle gets the hydraulics' matching holding force (start_state.py)
+    values = start_at_rest({**scenario.parameters, **(parameters or {})})
     step = scenario.step_size if step_size is None else step_size
     result = simulate(
         system,
