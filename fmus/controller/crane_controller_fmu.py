@@ -298,6 +298,14 @@ class CraneController(CraneFmu):
             0.0,
             1e-2,
         )
+        p(
+            "assumed_air_volume_fraction",
+            d.rigid_boom.air_volume_fraction,
+            "1",
+            "air content the compressibility feed-forward's oil model assumes (eq 4.26)",
+            0.0,
+            0.2,
+        )
         p("motor_speed_max", d.motor_speed_range[1], "rad/s", "physical |motor_speed| (else SAFE)", 1.0, 1e4)
 
         # Inputs: NaN or infinity is refused by the base class; a finite value out of its physical range
@@ -369,7 +377,9 @@ class CraneController(CraneFmu):
         values["boom_angle_range"] = (self.boom_angle_min, self.boom_angle_max)
         values["pressure_range"] = (self.pressure_min, self.pressure_max)
         values["motor_speed_range"] = (-self.motor_speed_max, self.motor_speed_max)
-        values["rigid_boom"] = RigidBoomModel(a_side_dead_volume=self.a_side_dead_volume)
+        values["rigid_boom"] = RigidBoomModel(
+            a_side_dead_volume=self.a_side_dead_volume, air_volume_fraction=self.assumed_air_volume_fraction
+        )
         return ControllerSettings(**values)
 
     def initialize_model(self) -> None:

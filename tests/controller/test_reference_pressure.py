@@ -118,3 +118,13 @@ def test_options_reduce_the_tracking_error():
     assert np.max(both) < 0.25 * np.max(thesis)
     assert np.mean(both) < 0.5 * np.mean(thesis)
     assert np.max(feedforward_only) < 0.6 * np.max(thesis)
+
+
+def test_the_assumed_air_content_scales_the_compressibility_feedforward_by_the_bulk_moduli():
+    """2 % air, not 0.9 %: the oil to compress grows by beta(0.9 %)/beta(2 %) (eq 4.26), 1.72 at 70 bar."""
+    bulk_modulus = getattr(effective_bulk_modulus, "py_func", effective_bulk_modulus)
+    nominal, airy = RigidBoomModel(), RigidBoomModel(air_volume_fraction=0.02)
+    ratio = airy.compressibility_speed(0.05, 70e5, 1e6) / nominal.compressibility_speed(0.05, 70e5, 1e6)
+    expected = bulk_modulus(70e5) / bulk_modulus(70e5, air_volume_fraction=0.02)
+    assert ratio == pytest.approx(expected, rel=1e-12)
+    assert 1.7 < ratio < 1.75

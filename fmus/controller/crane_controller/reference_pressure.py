@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .oil_properties import effective_bulk_modulus
+from .oil_properties import AIR_VOLUME_FRACTION, effective_bulk_modulus
 from .rig_constants import DISPLACEMENT_PER_RADIAN, PISTON_AREA, ROD_SIDE_AREA, VOLUMETRIC_EFFICIENCY
 
 _bulk_modulus = getattr(effective_bulk_modulus, "py_func", effective_bulk_modulus)  # see supervisor.py
@@ -49,6 +49,7 @@ class RigidBoomModel:
     friction_velocity_band: float = 0.005  # [rad/s], the Coulomb torque is blended in over this speed
     a_side_dead_volume: float = 8.2e-4 - PISTON_AREA * 0.049676  # V_A,0 [m^3]: 8.2e-4 m^3 at x(-0.3 rad)
     pump_line_volume: float = 5.57e-4  # V_PA [m^3]
+    air_volume_fraction: float = AIR_VOLUME_FRACTION  # the air content the oil model assumes (eq 4.26)
 
     def required_torque(self, angle: float, velocity: float, acceleration: float) -> float:
         """tau_ref [N m] for theta1 [rad], theta1_dot [rad/s], theta1_ddot [rad/s^2]."""
@@ -76,7 +77,7 @@ class RigidBoomModel:
         volume = PISTON_AREA * cylinder_position + self.a_side_dead_volume + self.pump_line_volume
         return (
             volume
-            / _bulk_modulus(pressure)
+            / _bulk_modulus(pressure, air_volume_fraction=self.air_volume_fraction)
             * pressure_rate
             / (DISPLACEMENT_PER_RADIAN * VOLUMETRIC_EFFICIENCY)
         )
