@@ -65,6 +65,10 @@ PLOTTED = (
     ("position_drop_mm", "position drop at reopening [mm]"),
     ("pressure_drop_bar", "p_A drop at reopening [bar]"),
 )
+DEMAND_LINES = {"mean_abs_position_error_mm": 1.0, "position_drop_mm": 1.0}
+"""The chapter 3 hard demands drawn as dashed lines on sweep.png (mm)."""
+LINE_STYLES = ("-", "--", ":", "-.")
+MARKERS = ("o", "s", "^", "D", "v", "P")
 
 
 @dataclass(frozen=True)
@@ -237,7 +241,9 @@ def run_sweep_file(
         announce=announce,
     )
     title = f"{sweep.file.name}: {sweep.scenario.name}, {report.count(STATUS_OK)} of {report.total} runs ok"
-    figure = plot_sweep(report.rows, sweep.plot_x, sweep.plot_group, Path(out_dir) / "sweep.png", title)
+    figure = plot_sweep(
+        report.rows, sweep.plot_x, sweep.plot_group, Path(out_dir) / "sweep.png", title, sweep.names
+    )
     if figure is not None:
         report.files["figure"] = figure
     return report, sweep
@@ -248,14 +254,21 @@ def _is_number(value: Any) -> bool:
 
 
 def plot_sweep(
-    rows: Sequence[Mapping[str, Any]], x: str | None, group: str | None, path: Path, title: str = ""
+    rows: Sequence[Mapping[str, Any]],
+    x: str | None,
+    group: str | None,
+    path: Path,
+    title: str = "",
+    names: Sequence[str] = (),
 ) -> Path | None:
-    """The tracking error and the drops at the reopening against ``x``, one line per ``group`` value.
+    """The tracking error and the drops at the reopening against ``x``, one colour per ``group`` value.
 
-    Only ``ok`` rows are drawn, and a dotted line where every run at an ``x`` value failed. A run whose cycle
-    did not complete (``cycle_completed`` false: its tracking error covers part of the run only, its drops
-    may be missing) is a red cross, off the lines. Returns None (and writes nothing) without an ok row or a
-    numeric ``x``.
+    The other swept ``names`` (neither ``x`` nor ``group``) give each of their combinations a line style and
+    marker of its own, so that a line joins only runs that differ in ``x``. The hard demands (1 mm) are dashed
+    lines. Only ``ok`` rows are drawn, and a dotted line where every run at an ``x`` value failed. A run whose
+    cycle did not complete (``cycle_completed`` false: its tracking error covers part of the run only, its
+    drops may be missing) is a red cross, off the lines. Returns None (and writes nothing) without an ok row
+    or a numeric ``x``.
     """
     done = [row for row in rows if row["status"] == STATUS_OK and _is_number(row.get(x))]
     if x is None or not done:
@@ -267,24 +280,30 @@ def plot_sweep(
 
     failed = sorted({row[x] for row in rows if row["status"] != STATUS_OK and _is_number(row.get(x))})
     failed = [value for value in failed if all(row[x] != value for row in done)]  # no run at x completed
-    groups: dict[Any, list[Mapping[str, Any]]] = {}
+    others = [name for name in names if name not in (x, group)]
+    lines: dict[tuple[Any, tuple], list[Mapping[str, Any]]] = {}
     for row in done:
-        groups.setdefault(row.get(group) if group else None, []).append(row)
+        key = (row.get(group) if group else None, tuple(row.get(name) for name in others))
+        lines.setdefault(key, []).append(row)
+    colours = {value: f"C{index % 10}" for index, value in enumerate(sorted({k[0] for k in lines}, key=str))}
+    styles = {
+        rest: (LINE_STYLES[index % len(LINE_STYLES)], MARKERS[index % len(MARKERS)])
+        for index, rest in enumerate(sorted({k[1] for k in lines}, key=str))
+    }
     figure, axes = plt.subplots(len(PLOTTED), 1, figsize=(7.5, 2.6 * len(PLOTTED)), sharex=True)
     incomplete = [row for row in done if row.get("cycle_completed") is False]
     for axis, (key, label) in zip(axes, PLOTTED, strict=True):
-        for value, members in sorted(groups.items(), key=lambda item: str(item[0])):
+        for (value, rest), members in sorted(lines.items(), key=lambda item: str(item[0])):
             points = sorted(
                 (row[x], row[key])
                 for row in members
                 if _is_number(row.get(key)) and row.get("cycle_completed") is not False
             )
             if points:
-                axis.plot(
-                    *zip(*points, strict=True),
-                    marker="o",
-                    label=None if group is None else f"{group} = {value}",
-                )
+                style, marker = styles[rest]
+                axis.plot(*zip(*points, strict=True), marker=marker, linestyle=style, color=colours[value])
+        if key in DEMAND_LINES:
+            axis.axhline(DEMAND_LINES[key], color="black", linestyle="--", linewidth=0.8, alpha=0.6)
         crosses = [(row[x], row[key]) for row in incomplete if _is_number(row.get(key))]
         if crosses:
             axis.plot(
@@ -303,8 +322,18 @@ def plot_sweep(
     if incomplete:
         notes.append(f"red crosses: {len(incomplete)} runs did not complete the cycle")
     axes[-1].set_xlabel(x + (f"  ({'; '.join(notes)})" if notes else ""))
-    if (group is not None or incomplete) and axes[0].get_legend_handles_labels()[0]:
-        axes[0].legend(fontsize=7)
+    legend = axes[0]
+    if group is not None:
+        for value, colour in colours.items():
+            legend.plot([], [], color=colour, marker="o", label=f"{group} = {value}")
+    if len(styles) > 1:
+        for rest, (style, marker) in styles.items():
+            text = ", ".join(f"{name} = {value}" for name, value in zip(others, rest, strict=True))
+            legend.plot([], [], color="grey", linestyle=style, marker=marker, label=text)
+    if DEMAND_LINES and any(key in DEMAND_LINES for key, _ in PLOTTED):
+        legend.plot([], [], color="black", linestyle="--", linewidth=0.8, label="hard demand (chapter 3)")
+    if legend.get_legend_handles_labels()[0]:
+        legend.legend(fontsize=6)
     if title:
         figure.suptitle(title, fontsize=9)
     figure.tight_layout()
