@@ -229,19 +229,24 @@ def hold_window() -> tuple[float, float]:
     return requested[0], requested[-1]
 
 
-def run_benchmark(instance, angle_bias=0.0, pump_pressure=None, stop_time=20.0, **parameters):
+def run_benchmark(
+    instance, angle_bias=0.0, pump_pressure=None, stop_time=20.0, reopened_pressure=75e5, **parameters
+):
     """Step the controller FMU on the 2800 rpm benchmark with a boom that follows its reference exactly, seen
-    through an angle sensor biased by ``angle_bias`` [rad], p_A = 75 bar, p_PA = p_A or frozen at
-    ``pump_pressure`` [Pa]. Returns the (time, mode, mode_change_reason, controller_warning) changes."""
+    through an angle sensor biased by ``angle_bias`` [rad], p_A = 75 bar (``reopened_pressure`` [Pa] once the
+    POCVs have reopened after the hold), p_PA = p_A or frozen at ``pump_pressure`` [Pa]. Returns the (time,
+    mode, mode_change_reason, controller_warning) changes."""
     instance.start(trajectory=1, start_from_measured_angle=False, **parameters)
-    changes, last, reference = [], None, -0.3
+    changes, last, reference, held = [], None, -0.3, False
     for k in range(round(stop_time / 1e-3)):
-        p_pa = 75e5 if pump_pressure is None else pump_pressure
-        measurements = Measurements(reference + angle_bias, 75e5, 3e5, p_pa, 3e5, 1.0, True)
+        p_a = reopened_pressure if held and last[0] in (4, 5) else 75e5
+        p_pa = p_a if pump_pressure is None else pump_pressure
+        measurements = Measurements(reference + angle_bias, p_a, 3e5, p_pa, 3e5, 1.0, True)
         assert instance.step(k * 1e-3, measurements) == 0
         reference, mode, reason, warning = instance.get(
             "boom_angle_reference", "mode", "mode_change_reason", "controller_warning"
         )
+        held = held or mode == 2
         if (mode, reason, warning) != last:
             changes.append((round(k * 1e-3, 3), mode, reason, warning))
             last = (mode, reason, warning)
@@ -280,3 +285,13 @@ def test_an_unreachable_pressure_window_reopens_after_the_timeout(controller, ca
     assert pressure_start == pytest.approx(last + 1e-3, abs=1.5e-3)
     assert modes[4][:2] == (5, 6)  # p_A is at p_A,con here: the reopening ends after its minimum duration
     assert "the pressure build-up timed out" in capfd.readouterr().out
+
+
+def test_a_pressure_that_does_not_recover_ends_the_reopening_at_its_maximum_duration(controller, capfd):
+    """p_A 5 bar below p_A,con after the reopening: interval 4 ends after reopening_max_duration, reason 22,
+    with no warning (the bound is the designed end of interval 4, docs/controller.md)."""
+    changes = run_benchmark(controller(), reopened_pressure=70e5, reopening_feedforward=2)
+    modes = [change[1:] for change in changes]
+    assert modes == [(1, 0, 0), (2, 1, 0), (4, 3, 0), (5, 22, 0)]
+    assert changes[3][0] - changes[2][0] == pytest.approx(1.0, abs=1.5e-3)
+    assert "[WARNING]" not in capfd.readouterr().out
