@@ -27,6 +27,12 @@ if TYPE_CHECKING:
 STEPS = 700
 SEED = 20_240_915
 MODELS = {"controller": "CraneController", "hydraulics": "CraneHydraulics", "mechanics": "CraneMechanics"}
+IDENTITIES = {
+    "controller": "CraneController/2",
+    "hydraulics": "CraneHydraulics/1",
+    "mechanics": "CraneMechanics/1",
+}
+"""model name / model_version of each FMU class, as written into its FMU state"""
 
 
 OTHER_PARAMETERS = {
@@ -129,7 +135,9 @@ def test_a_state_of_another_fmu_is_refused(robust_open, receiver):
             continue
         donor = started(robust_open, sender, f"{sender}-donor")
         run(donor, sender, range(50))
-        expected = f"refused an FMU state made by '{MODELS[sender]}/1'; this FMU is '{MODELS[receiver]}/1'"
+        expected = (
+            f"refused an FMU state made by '{IDENTITIES[sender]}'; this FMU is '{IDENTITIES[receiver]}'"
+        )
         assert_refused_then_recovers(
             instance, receiver, serialized_state(donor), expected, good, reference[-1]
         )
@@ -150,7 +158,7 @@ def test_unreadable_and_malformed_states_are_refused(robust_open, fmu_name):
     continuation = run(instance, fmu_name, range(100, 150))
     assert instance.set_state(good) == FMI_OK
     decoded = json.loads(data)
-    model = f"{MODELS[fmu_name]}/1"
+    model = IDENTITIES[fmu_name]
     not_a_state = "refused an FMU state made by "
     does_not_read = f"refused an FMU state of '{model}' that does not read back"
     first_array = next(iter(decoded["arrays"]))
@@ -164,7 +172,7 @@ def test_unreadable_and_malformed_states_are_refused(robust_open, fmu_name):
         (b"\xff\xfe" + data, not_a_state + "'unreadable bytes'"),
         (b"[1, 2, 3]", not_a_state + "None"),
         (json.dumps({**decoded, "format": "other/9"}).encode(), not_a_state),
-        (variant(model=f"{MODELS[fmu_name]}/2"), not_a_state + f"'{MODELS[fmu_name]}/2'"),
+        (variant(model=f"{MODELS[fmu_name]}/99"), not_a_state + f"'{MODELS[fmu_name]}/99'"),
         (json.dumps({k: v for k, v in decoded.items() if k != "arrays"}).encode(), does_not_read),
         (variant(variables=[1, 2]), does_not_read),
         (
