@@ -1,4 +1,6 @@
-"""Co-simulation error against the monolithic reference, by communication step and coupling (issue 6).
+"""Co-simulation error against the monolithic reference, by communication step and coupling.
+
+The tolerances and the measured table: docs/validation.md.
 
     python benchmarks/cosimulation_error.py [--scenario position-1000rpm-p] [--stop-time 37]
                                             [--system build/crane.ssp] [--steps 0.5 1 2 5]

@@ -1,4 +1,4 @@
-"""Long runs of the crane FMUs at 1 ms: oil balance drift and resident memory (issue 9).
+"""Long runs of the crane FMUs at 1 ms: oil balance drift and resident memory (docs/reliability.md).
 
     python benchmarks/long_run.py [--hours 1] [--scenario both|hydraulics|crane] [--fmu-folder build/fmus]
 

@@ -1,7 +1,7 @@
 """Each discretised controller against its continuous design (scipy.signal), T = 1 ms.
 
-Frequency responses up to 100 rad/s and step responses agree within 1 % (issue 5). The exact (zero-order
-hold) discretisation reproduces the continuous step response at the samples to rounding.
+Frequency responses up to 100 rad/s and step responses agree within 1 % (docs/controller.md). The exact
+(zero-order hold) discretisation reproduces the continuous step response at the samples to rounding.
 """
 
 import numpy as np

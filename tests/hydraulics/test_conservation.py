@@ -1,4 +1,4 @@
-"""Oil conservation, pump leakage and rest states (issue 3).
+"""Oil conservation, pump leakage and rest states (docs/hydraulics.md, accuracy and tests).
 
 * With the POCVs closed and the pump stopped, the oil in all volumes (with compressibility) is conserved:
   the change of sum_i W_i(p_i), W_i the integral of the node capacitance C_i over the pressure (V / beta_eff

@@ -1,4 +1,4 @@
-"""The compiled SDIRK2 model against a tight scipy Radau solution of the same equations (issue 3).
+"""The compiled SDIRK2 model against a tight scipy Radau solution of the same equations.
 
 Both integrate the same circuit (crane_hydraulics.circuit.state_derivative, the same motor motion table and
 the same energy powers) with the same inputs: a speed reference held over each 1 ms step, the POCV command,
@@ -6,7 +6,8 @@ and a prescribed piston motion x(t) = x_k + xdot_k (t - t_k). Radau restarts at 
 with rtol = 1e-10. The scenario has motor speed steps of +-50 rpm and +-2800 rpm and a POCV closing and
 reopening.
 
-Tolerances (issue 3): cylinder force within 0.5 % of its range over the run, every pressure within 0.2 bar.
+Tolerances (docs/hydraulics.md, accuracy and tests): cylinder force within 0.5 % of its range over the run,
+every pressure within 0.2 bar.
 """
 
 from __future__ import annotations

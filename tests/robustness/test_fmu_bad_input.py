@@ -1,4 +1,6 @@
-"""Bad values and calls in the wrong state, through real FMI calls on the three crane FMUs (issue 9).
+"""Bad values and calls in the wrong state, through real FMI calls on the three crane FMUs.
+
+The FMUs' half of docs/reliability.md.
 
 Every refusal is checked the same way: the call's status, an fmi2Error log message (captured by the logger
 callback) that names the variable and its allowed range, outputs unchanged bit for bit, and a model that

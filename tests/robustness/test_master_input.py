@@ -1,12 +1,12 @@
 """The master refuses bad input with a clear message and exit code 2: never a traceback, never a hang.
 
-Issue 9, the master's half. Each damaged system file, FMU or option here is made from a real, working one
-(the oscillator example of build.py, or the small test FMU in tests/robustness/fmus) by one change, and must
-give a ``MasterError`` (exit code 2 on the command line) whose message names the file and, where they exist,
-the component and the variable. Cases that tests/master already checks (a missing system file, a bare .ssd
-that is malformed or fails the schema, an FMU given with --fmu that is no zip, connections to a missing
-component or variable, of mismatched types, from an input or into an output, an input fed twice, bad --set
-and --record) are not repeated here; docs/reliability.md lists them with their tests.
+The master's half of docs/reliability.md. Each damaged system file, FMU or option here is made from a real,
+working one (the oscillator example of build.py, or the small test FMU in tests/robustness/fmus) by one
+change, and must give a ``MasterError`` (exit code 2 on the command line) whose message names the file and,
+where they exist, the component and the variable. Cases that tests/master already checks (a missing system
+file, a bare .ssd that is malformed or fails the schema, an FMU given with --fmu that is no zip, connections
+to a missing component or variable, of mismatched types, from an input or into an output, an input fed twice,
+bad --set and --record) are not repeated here; docs/reliability.md lists them with their tests.
 
 Algebraic loops: the master never iterates within a step, so a loop of direct feedthrough (declared in the
 FMUs' ModelStructure) cannot make it hang or fail. Jacobi delays every connection by one step and has no
@@ -237,8 +237,8 @@ DAMAGED_SYSTEMS = {
     "unknown causality": [PLANT_FILE, ": plant.force: ", "sideways"],
     "two variables with one name": [PLANT_FILE, ": plant.position: ", "not unique"],
 }
-# Before issue 9, "SSD stored damaged", "FMU stored damaged in the archive" and "FMU with a damaged member"
-# ended in a traceback (exit code 3), and no message named the variable of a bad modelDescription.xml.
+# "SSD stored damaged", "FMU stored damaged in the archive" and "FMU with a damaged member" must not end in a
+# traceback (exit code 3), and the message about a bad modelDescription.xml names the variable.
 
 
 @pytest.mark.parametrize("kind", list(DAMAGED_SYSTEMS))

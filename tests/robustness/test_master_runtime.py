@@ -1,9 +1,9 @@
 """The master during a run: a component that fails, Ctrl-C and SIGTERM, and bit-identical reruns.
 
-Issue 9, the master's half. Every run here is a real ``python -m master simulate`` process (or the real
-``master.simulate`` API) on real pythonfmu FMUs: the oscillator example of build.py, and the test FMUs of
-tests/robustness/fmus (MasterFaultProbe fails on request: fmi2Discard, an exception, NaN or infinity, in a
-step or in initialisation; MasterWideSource has 64 outputs, so that results.csv takes a while to write).
+The master's half of docs/reliability.md. Every run here is a real ``python -m master simulate`` process (or
+the real ``master.simulate`` API) on real pythonfmu FMUs: the oscillator example of build.py, and the test
+FMUs of tests/robustness/fmus (MasterFaultProbe fails on request: fmi2Discard, an exception, NaN or infinity,
+in a step or in initialisation; MasterWideSource has 64 outputs, so that results.csv takes a while to write).
 
 Whatever ends a run, results.csv must be a valid CSV of every completed step (each row complete, each field a
 number, times exactly ``k h``), byte for byte the first rows of the same run left to complete, and
@@ -364,7 +364,7 @@ def test_an_interrupt_while_results_csv_is_written_lets_it_be_finished(
     master_runtime_systems: dict[str, Path],
     tmp_path: Path,
 ) -> None:
-    """Before issue 9 the interrupt deleted the half-written file: no results.csv, no summary.json."""
+    """The interrupt must not delete the half-written file, leaving no results.csv and no summary.json."""
     returncode, stderr, size = interrupt_while_writing(
         master_runtime_systems["wide"], tmp_path, signal_number, str(stop_time), after_a_chunk
     )

@@ -1,13 +1,13 @@
 """The plant linearised from the model modules at theta10 = -0.3 rad (crane_scenarios.linearisation).
 
-Issue 6: the resonance of theta1 / omega_ref is 12 +- 0.5 rad/s. The hydraulics' calibration of the A-side
-hose (tests/hydraulics/test_calibration.py) reached 11.99 rad/s with the thesis' linear boom (eq 6.18-6.19)
-at p_A0 = 77.3 bar; this is the independent route: central differences of the coupled right-hand side of
-our own hydraulics and 2-DOF boom at the rest state of the scenarios (p_A = 73.0 bar), the motor from its
-exact solution, the friction linearised about the thesis' theta_dot_10 = 6.06e-3 rad/s. Also: the motor
-block is eq 4.3, the low-frequency gain is the pump's displacement over the piston area and lever arm, the
-nonlinear model rings at the linear model's frequency, and at exact rest the friction band (model notes
-item 14) leaves no resonance.
+The resonance of theta1 / omega_ref is 12 +- 0.5 rad/s (section 6.6: about 12 rad/s; docs/validation.md). The
+hydraulics' calibration of the A-side hose (tests/hydraulics/test_calibration.py) reached 11.99 rad/s with the
+thesis' linear boom (eq 6.18-6.19) at p_A0 = 77.3 bar; this is the independent route: central differences of
+the coupled right-hand side of our own hydraulics and 2-DOF boom at the rest state of the scenarios (p_A =
+73.0 bar), the motor from its exact solution, the friction linearised about the thesis' theta_dot_10 = 6.06e-3
+rad/s. Also: the motor block is eq 4.3, the low-frequency gain is the pump's displacement over the piston area
+and lever arm, the nonlinear model rings at the linear model's frequency, and at exact rest the friction band
+(model notes item 14) leaves no resonance.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The co-simulation against the monolithic reference (crane_scenarios.monolithic), issue 6.
+"""The co-simulation against the monolithic reference (crane_scenarios.monolithic), docs/validation.md.
 
 The reference couples the same model modules in one ODE per 1 ms controller sample, integrated by scipy's
 Radau at rtol 1e-8. The 1 ms Gauss-Seidel co-simulation of build/crane.ssp (built here from fmus/ by
@@ -32,8 +32,8 @@ from crane_scenarios.scenario import load_scenario
 from master import simulate
 from master.system_structure import load_system_structure
 
-POSITION_TOLERANCE = 0.1e-3  # [m] issue 6
-PRESSURE_TOLERANCE = 1.0e5  # [Pa] issue 6
+POSITION_TOLERANCE = 0.1e-3  # [m] docs/validation.md
+PRESSURE_TOLERANCE = 1.0e5  # [Pa] docs/validation.md
 
 
 @pytest.fixture(scope="session")

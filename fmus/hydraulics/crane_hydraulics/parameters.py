@@ -379,7 +379,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         -1.0e5,
         0.0,
         "pressures are floored here (gauge; 0.013 bar absolute)",
-        "issue 3",
+        "assumed, see docs",
     ),
     ParameterSpec(
         "maximum_substep",

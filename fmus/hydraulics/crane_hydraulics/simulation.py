@@ -200,7 +200,7 @@ class InitialState:
 
 
 class HydraulicsModel:
-    """The motor-hydraulics model (issue 3): parameters, state, inputs, and a step method.
+    """The motor-hydraulics model (thesis chapter 4, docs/hydraulics.md): parameters, state, inputs, a step.
 
     ``parameters``: overrides of the defaults in parameters.PARAMETERS, by name.
     ``initial``: initial values (InitialState or the array from equilibrium.equilibrium_state).
