@@ -24,10 +24,16 @@ THESIS_SCENARIOS_WITH_A_HOLD = (
     "reopening-none",
     "reopening-fff",
     "reopening-pff",
+    "pressure-control-off",
+    *(
+        f"static-hold-{height}-{variant}"
+        for height in ("low", "high")
+        for variant in ("off", "pc", "pc-hppf")
+    ),
     *(
         f"position-{speed}-{c}"
         for speed in ("1000rpm", "2800rpm")
-        for c in ("p", "pi-pm40", "pi-no-overshoot")
+        for c in ("p", "pi-pm40", "pi-no-overshoot", "p-lead")
     ),
 )
 
@@ -92,7 +98,8 @@ def test_the_leakage_estimate_is_learnt_before_the_first_move(leaky_run, multipl
 
 @pytest.mark.parametrize("name", THESIS_SCENARIOS_WITH_A_HOLD)
 def test_no_fallback_acts_in_the_thesis_scenarios(scenario_run, name):
-    """At the model's nominal parameters the thesis scenarios never reach a hold-entry or pressure timeout."""
+    """At the model's nominal parameters the thesis scenarios never reach a hold-entry or pressure timeout
+    (the time-based ones, Table 9.1, have none to reach: they show that the timeouts leave them alone)."""
     result, _ = scenario_run(name)
     assert 2 in result.column("controller.mode")  # the scenario holds: its timeouts had a chance to act
     reasons = set(result.column("controller.mode_change_reason").astype(int))
