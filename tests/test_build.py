@@ -1,8 +1,11 @@
 """build.py: every FMU it makes passes fmpy's validation, rebuilds byte for byte, and bundles modules whose
-names no other FMU uses (all Python FMUs in one process share one ``sys.modules``)."""
+names no other FMU uses (all Python FMUs in one process share one ``sys.modules``); each FMU holds the
+package's loader module (crane_build/fmu_environment_hook.py) as it is, and the command line builds the same
+bytes as the package's functions."""
 
 from __future__ import annotations
 
+import ast
 import zipfile
 from pathlib import Path
 
@@ -59,3 +62,44 @@ def test_crane_system_has_every_contract_connection_when_the_fmus_exist(build_sc
         for c in structure.connections
     }
     assert pairs == set(build_script.CRANE_CONNECTIONS)
+
+
+def test_each_fmu_holds_the_package_loader_module_imported_first(built):
+    from crane_build.python_environment import ENVIRONMENT_HOOK_FILE, RECORD_PLACEHOLDER
+
+    hook = ENVIRONMENT_HOOK_FILE.read_bytes().decode("utf-8")
+    assert RECORD_PLACEHOLDER in hook
+    compile(hook, str(ENVIRONMENT_HOOK_FILE), "exec")
+    fmus = [path for name, path in built.items() if name.endswith(".fmu")]
+    for path in fmus:
+        with zipfile.ZipFile(path) as archive:
+            module = archive.read("resources/slavemodule.txt").decode("utf-8").strip()
+            loader = archive.read(f"resources/{module}_environment.py")
+            script = archive.read(f"resources/{module}.py").decode("utf-8")
+            assert f"resources/{module}_environment.json" in archive.namelist(), path.name
+        # the file, byte for byte, with only the name of the FMU's environment record filled in
+        expected = hook.replace(RECORD_PLACEHOLDER, f"{module}_environment.json").encode("utf-8")
+        assert loader == expected, path.name
+        body = ast.parse(script).body
+        first = next(
+            statement
+            for statement in body
+            if not (isinstance(statement, ast.ImportFrom) and statement.module == "__future__")
+            and not (statement is body[0] and isinstance(statement, ast.Expr))
+        )
+        assert isinstance(first, ast.Import), path.name
+        assert [alias.name for alias in first.names] == [f"{module}_environment"], path.name
+
+
+def test_the_command_line_builds_what_the_package_builds(built, tmp_path):
+    from crane_build.crane_system import build_crane_ssp
+    from crane_build.examples import build_examples
+    from crane_build.fmu import build_fmu, crane_fmu_sources
+
+    made = [build_fmu(script, files, tmp_path / "fmus") for script, files in crane_fmu_sources().values()]
+    made += build_examples(tmp_path / "examples")
+    crane = build_crane_ssp(tmp_path / "fmus", tmp_path / "crane.ssp")
+    made += [] if crane is None else [crane]
+    assert sorted(path.name for path in made) == sorted(built)
+    for path in made:
+        assert path.read_bytes() == built[path.name].read_bytes(), path.name
