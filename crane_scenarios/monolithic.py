@@ -101,9 +101,9 @@ SYSTEM_START_VALUES: dict[str, bool | float | int] = {
     "mechanics.initial_boom_angle": START_BOOM_ANGLE,
     "controller.active_holding": True,
 }
-"""The parameter bindings of build/crane.ssp (build.py, ``crane_start_values``): the hydraulics start at
-rest with the force that holds the boom at theta10, the boom at rest at theta10, the operator's
-active-holding request on. A run's own parameters override them, as start values set on the master
+"""The parameter bindings of build/crane.ssp (``crane_start_values`` of crane_build/crane_system.py): the
+hydraulics start at rest with the force that holds the boom at theta10, the boom at rest at theta10, the
+operator's active-holding request on. A run's own parameters override them, as start values set on the master
 override the system file's."""
 
 RELATIVE_TOLERANCE = 1.0e-8

@@ -1,11 +1,11 @@
 """The start at rest for a changed load: the hydraulics' holding force that goes with a ballast.
 
 ``build/crane.ssp`` binds ``hydraulics.initial_cylinder_force`` to the force that holds the thesis' boom (320
-kg of ballast) at rest at the start angle (build.py, ``crane_start_values``): the hydraulics start in their
-rest state for that force. A scenario or sweep that sets ``mechanics.ballast_mass`` (or the start angle
-``mechanics.initial_boom_angle``) and not the force would start the boom out of balance (about 64.7 N, or 0.2
-bar on the piston, per kg of ballast at -0.3 rad): :func:`start_at_rest` adds the matching force, computed by
-the mechanics package's static balance (eq 4.37-4.38 at rest), as build.py does.
+kg of ballast) at rest at the start angle (``crane_start_values`` of crane_build/crane_system.py): the
+hydraulics start in their rest state for that force. A scenario or sweep that sets ``mechanics.ballast_mass``
+(or the start angle ``mechanics.initial_boom_angle``) and not the force would start the boom out of balance
+(about 64.7 N, or 0.2 bar on the piston, per kg of ballast at -0.3 rad): :func:`start_at_rest` adds the
+matching force, computed by the mechanics package's static balance (eq 4.37-4.38 at rest), as build.py does.
 
 The force is computed in a child process that imports the mechanics package from ``fmus/mechanics``: the
 mechanics FMU bundles the same package as ``crane_mechanics``, and Python FMUs share their host's
@@ -28,7 +28,7 @@ MECHANICS_FOLDER = Path(__file__).resolve().parent.parent / "fmus" / "mechanics"
 BALLAST = "mechanics.ballast_mass"
 START_ANGLE = "mechanics.initial_boom_angle"
 HOLDING_FORCE = "hydraulics.initial_cylinder_force"
-DEFAULT_START_ANGLE = -0.3  # [rad] build.py's START_BOOM_ANGLE, bound in crane.ssp
+DEFAULT_START_ANGLE = -0.3  # [rad] START_BOOM_ANGLE of crane_build/crane_system.py, bound in crane.ssp
 
 _STATIC_BALANCE = (
     "import sys\n"
