@@ -1,9 +1,18 @@
 """The command line.
 
     python -m master simulate SYSTEM --stop-time T [options]   run any .ssp / .ssd system
+    python -m master COMMAND ...                               a command a plugin adds (see below)
+
+``simulate`` is the master's own command. Other commands come from plugins: every entry point of the group
+``master.commands`` (:data:`COMMAND_GROUP`) of the installed distributions is a command, named as the entry
+point, and loads an :class:`AddCommand`: it adds its subcommand to the parser and returns the handler that
+runs it. This project's ``pyproject.toml`` registers the crane's commands (``crane_scenarios.cli``)::
+
     python -m master list                                      the crane scenarios
     python -m master run NAME [options]                        run a crane scenario by name
     python -m master sweep SWEEP_FILE --out DIR [options]      a parameter sweep of a scenario on Dask
+
+Without a plugin installed, ``simulate`` is the only command.
 
 Exit codes: 0 the run completed; 1 the run failed during stepping (results up to the failure are written);
 2 bad input (a file, component, variable or option; nothing was run); 3 an internal error of the master
@@ -24,7 +33,10 @@ import os
 import signal
 import sys
 import traceback
+from collections.abc import Callable
+from importlib.metadata import EntryPoint, entry_points
 from pathlib import Path
+from typing import Protocol
 
 from master.algorithm import COUPLINGS
 from master.errors import MasterError
@@ -32,8 +44,31 @@ from master.errors import MasterError
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL_ERROR, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 EXIT_DEMANDS_NOT_MET = 4  # run --require-demands: the cycle did not complete or a hard demand was missed
 
+COMMAND_GROUP = "master.commands"
+"""The entry point group of the commands that plugins add to ``python -m master``."""
 
-def _add_run_options(command: argparse.ArgumentParser, defaults_from: str) -> None:
+Handler = Callable[[argparse.Namespace], int]
+"""Runs a command with its parsed arguments and returns the exit code (see the module docstring).
+
+A :class:`~master.errors.MasterError` it raises exits with 2, KeyboardInterrupt with 130, any other
+exception with 3 (and its traceback), as for ``simulate``.
+"""
+
+
+class AddCommand(Protocol):
+    """What an entry point of :data:`COMMAND_GROUP` loads (a function, usually).
+
+    It adds one subcommand, named as its entry point, with ``commands.add_parser(NAME, ...)`` and its
+    options, and returns the :data:`Handler` of that command. The options ``simulate`` has are
+    :func:`add_run_options`; :func:`parse_pairs`, :func:`announce`, :func:`print_table`, :func:`summary_rows`
+    and :func:`finish` (:func:`finish_sweep` after :func:`master.sweep.run_sweep`) are there for handlers
+    that run simulations and print as ``simulate`` does.
+    """
+
+    def __call__(self, commands: argparse._SubParsersAction) -> Handler: ...
+
+
+def add_run_options(command: argparse.ArgumentParser, defaults_from: str) -> None:
     """The options that ``simulate`` and ``run`` share; ``defaults_from`` names where defaults come from."""
     command.add_argument(
         "--stop-time", type=float, default=None, help=f"simulated end time [s] ({defaults_from})"
@@ -69,14 +104,28 @@ def _add_run_options(command: argparse.ArgumentParser, defaults_from: str) -> No
     command.add_argument("--no-progress", action="store_true", help="never show a progress bar")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def command_entry_points() -> list[EntryPoint]:
+    """The installed plugin commands, by name (the first of a name if two distributions give it)."""
+    found: dict[str, EntryPoint] = {}
+    for entry_point in sorted(entry_points(group=COMMAND_GROUP), key=lambda entry: entry.name):
+        found.setdefault(entry_point.name, entry_point)
+    return list(found.values())
+
+
+def build_parser_and_handlers() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
+    """The parser of ``simulate`` and of every plugin command, and the handler of each command by name.
+
+    A plugin that cannot be loaded, or that does not add the command it is named after, is left out with a
+    warning on stderr; the other commands still work.
+    """
     parser = argparse.ArgumentParser(prog="python -m master", description=__doc__.split("\n")[0])
     commands = parser.add_subparsers(dest="command", required=True)
+    handlers: dict[str, Handler] = {"simulate": run_simulate}
     simulate = commands.add_parser("simulate", help="run a system given as an .ssp or .ssd file")
     simulate.add_argument(
         "system", help="the system: an .ssp archive, or an .ssd file with its FMUs beside it"
     )
-    _add_run_options(simulate, "default: the SSD's stop time, 0.001 s, gauss-seidel")
+    add_run_options(simulate, "default: the SSD's stop time, 0.001 s, gauss-seidel")
     simulate.add_argument(
         "--start-time", type=float, default=0.0, help="simulated start time [s] (default 0)"
     )
@@ -96,43 +145,34 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument(
         "--log", action="store_true", help="print the FMUs' warnings and errors as they come"
     )
-    commands.add_parser("list", help="list the crane scenarios (scenarios/*.toml)")
-    run = commands.add_parser("run", help="run a crane scenario by name and print its figures of merit")
-    run.add_argument("name", help="the scenario (see `python -m master list`)")
-    run.add_argument("--system", default=None, help="another crane system file (default: the scenario's)")
-    run.add_argument(
-        "--require-demands",
-        action="store_true",
-        help=f"exit with {EXIT_DEMANDS_NOT_MET} if the run completed but its hold cycle did not, or it "
-        "missed a hard demand (mean error <= 1 mm, max <= 10 mm, drop at reopening < 1 mm)",
-    )
-    _add_run_options(run, "default: the scenario's")
-    sweep = commands.add_parser(
-        "sweep", help="run a parameter sweep of a crane scenario on Dask, one row per run (docs/sweep.md)"
-    )
-    sweep.add_argument(
-        "sweep_file", help="a sweep file (TOML), or the name of an example in scenarios/sweeps/"
-    )
-    sweep.add_argument(
-        "--out",
-        required=True,
-        help="folder for sweep.csv, sweep.png and runs/<id>/ (rerun: skips complete runs)",
-    )
-    sweep.add_argument(
-        "--scheduler", default=None, metavar="tcp://HOST:8786", help="use this Dask scheduler's workers"
-    )
-    sweep.add_argument(
-        "--workers",
-        type=int,
-        default=None,
-        help="size of the local cluster: single-threaded worker processes (default: one per core)",
-    )
-    sweep.add_argument("--system", default=None, help="another crane system file (default: the scenario's)")
-    sweep.add_argument("--no-progress", action="store_true", help="never show a progress bar")
-    return parser
+    for entry_point in command_entry_points():
+        name, where = entry_point.name, entry_point.value
+        if name in handlers:
+            _leave_out(name, where, "that is the master's own command")
+            continue
+        try:
+            handler = entry_point.load()(commands)
+        except Exception as error:
+            _leave_out(name, where, repr(error))
+            continue
+        if name not in commands.choices or not callable(handler):
+            _leave_out(name, where, "it did not add that subcommand and return its handler")
+            continue
+        handlers[name] = handler
+    return parser, handlers
 
 
-def _pairs(items: list[str], option: str) -> dict[str, str]:
+def _leave_out(name: str, where: str, why: str) -> None:
+    print(f"warning: the command {name!r} ({where}) is left out: {why}", file=sys.stderr)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of every command (see :func:`build_parser_and_handlers`)."""
+    return build_parser_and_handlers()[0]
+
+
+def parse_pairs(items: list[str], option: str) -> dict[str, str]:
+    """``NAME=VALUE`` items of a repeatable option as a dict; a MasterError names the option otherwise."""
     pairs = {}
     for item in items:
         key, separator, value = item.partition("=")
@@ -142,7 +182,8 @@ def _pairs(items: list[str], option: str) -> dict[str, str]:
     return pairs
 
 
-def _announce(line: str) -> None:
+def announce(line: str) -> None:
+    """Print a line on stderr at once (what a run says before its first step)."""
     print(line, file=sys.stderr, flush=True)
 
 
@@ -156,96 +197,18 @@ def run_simulate(arguments: argparse.Namespace) -> int:
         start_time=arguments.start_time,
         coupling=arguments.coupling or "gauss-seidel",
         order=None if arguments.order is None else [n.strip() for n in arguments.order.split(",")],
-        fmu=_pairs(arguments.fmu, "--fmu"),
-        parameters=_pairs(arguments.set, "--set"),
+        fmu=parse_pairs(arguments.fmu, "--fmu"),
+        parameters=parse_pairs(arguments.set, "--set"),
         record=arguments.record,
         out_dir=Path(arguments.out or "out"),
         plot=arguments.plot,
         realtime=arguments.realtime,
         progress=False if arguments.no_progress else None,
         echo_log=arguments.log,
-        on_start=_announce,
+        on_start=announce,
     )
     print_table(summary_rows(result.summary, result.files))
     return finish(result)
-
-
-def run_list() -> int:
-    from crane_scenarios.scenario import load_scenario, scenario_names
-
-    names = scenario_names()
-    width = max(len(name) for name in names)
-    for name in names:
-        scenario = load_scenario(name)
-        print(f"{name:<{width}}  {scenario.stop_time:5.1f} s  {scenario.description}")
-    return EXIT_OK
-
-
-def run_scenario_command(arguments: argparse.Namespace) -> int:
-    """``run``: the scenario, its figures of merit, cycle and demands; the exit code of its status, or
-    EXIT_DEMANDS_NOT_MET with ``--require-demands`` when the completed run missed its cycle or a demand."""
-    from crane_scenarios.runner import (
-        metrics_table,
-        run_scenario,
-        unmet_requirements,
-        verdict_rows,
-        verdict_warnings,
-    )
-
-    result, metrics, scenario = run_scenario(
-        arguments.name,
-        out_dir=Path(arguments.out or Path("out") / arguments.name),
-        parameters=_pairs(arguments.set, "--set"),
-        fmu=_pairs(arguments.fmu, "--fmu"),
-        plot=arguments.plot,
-        stop_time=arguments.stop_time,
-        step_size=arguments.step_size,
-        coupling=arguments.coupling,
-        progress=False if arguments.no_progress else None,
-        on_start=_announce,
-        system=arguments.system,
-    )
-    print(f"{scenario.name}: {scenario.description}")
-    summary = result.summary
-    print_table(metrics_table(metrics, summary) + verdict_rows(summary) + summary_rows(summary, result.files))
-    for line in verdict_warnings(summary):
-        print(line)
-    sys.stdout.flush()
-    code = finish(result)
-    unmet = unmet_requirements(summary)
-    if code == EXIT_OK and arguments.require_demands and unmet:
-        print(f"error: --require-demands: {'; '.join(unmet)}", file=sys.stderr)
-        return EXIT_DEMANDS_NOT_MET
-    return code
-
-
-def run_sweep_command(arguments: argparse.Namespace) -> int:
-    """``sweep``: run the sweep file's runs on Dask; 0 all ok, 1 a run failed, 130 interrupted."""
-    from crane_scenarios.sweep import run_sweep_file
-
-    signal.signal(signal.SIGINT, signal.default_int_handler)  # also when started with SIGINT ignored
-    report, sweep = run_sweep_file(
-        arguments.sweep_file,
-        Path(arguments.out),
-        scheduler=arguments.scheduler,
-        workers=arguments.workers,
-        system=arguments.system,
-        progress=False if arguments.no_progress else None,
-        announce=_announce,
-    )
-    failed, interrupted = report.count("failed"), report.count("interrupted")
-    print(
-        f"{sweep.file.name}: {report.total} runs: {report.count('ok')} ok, {failed} failed, {interrupted} "
-        f"interrupted; {report.ran} ran now, {report.skipped} were complete already"
-    )
-    print_table([(name, str(path)) for name, path in report.files.items()])
-    if report.interrupted:
-        print(
-            "interrupted: the finished runs are in the table; run the same command again to go on",
-            file=sys.stderr,
-        )
-        return EXIT_INTERRUPTED
-    return EXIT_FAILED if failed else EXIT_OK
 
 
 def finish(result) -> int:
@@ -259,6 +222,24 @@ def finish(result) -> int:
         print("interrupted: the results computed so far are written", file=sys.stderr)
         return EXIT_INTERRUPTED
     return EXIT_OK
+
+
+def finish_sweep(label: str, report) -> int:
+    """Print a sweep's counts and files (``report``: a :class:`master.sweep.SweepReport`); its exit code:
+    0 every run ok, 1 a run failed, 130 interrupted."""
+    failed, interrupted = report.count("failed"), report.count("interrupted")
+    print(
+        f"{label}: {report.total} runs: {report.count('ok')} ok, {failed} failed, {interrupted} "
+        f"interrupted; {report.ran} ran now, {report.skipped} were complete already"
+    )
+    print_table([(name, str(path)) for name, path in report.files.items()])
+    if report.interrupted:
+        print(
+            "interrupted: the finished runs are in the table; run the same command again to go on",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    return EXIT_FAILED if failed else EXIT_OK
 
 
 def summary_rows(summary: dict, files: dict[str, Path]) -> list[tuple[str, str]]:
@@ -304,16 +285,11 @@ def _raise_interrupt(signal_number: int, frame: object) -> None:  # signal handl
 
 def main(argv: list[str] | None = None) -> None:
     """Parse, run, flush, and end the process with the exit code (see the module docstring)."""
-    arguments = build_parser().parse_args(argv)
+    parser, handlers = build_parser_and_handlers()
+    arguments = parser.parse_args(argv)
     signal.signal(signal.SIGTERM, _raise_interrupt)
-    commands = {
-        "simulate": lambda: run_simulate(arguments),
-        "list": run_list,
-        "run": lambda: run_scenario_command(arguments),
-        "sweep": lambda: run_sweep_command(arguments),
-    }
     try:
-        code = commands[arguments.command]()
+        code = handlers[arguments.command](arguments)
     except MasterError as error:
         print(f"error: {error}", file=sys.stderr)
         code = EXIT_BAD_INPUT

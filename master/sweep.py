@@ -1,18 +1,21 @@
 """Parameter sweeps on Dask: many independent runs of the master, one row each, restartable.
 
-This is the generic half of ``python -m master sweep``: it knows parameter names (``component.variable``),
-system files, processes and Dask, and nothing of the crane. The crane half (which scenario a sweep file
-names, its figures of merit, its figure) is :mod:`crane_scenarios.sweep`.
+This is the generic half of a sweep command: it knows parameter names (``component.variable``), system
+files, processes and Dask, and nothing of what is swept. The other half (what a sweep file names, which
+command line each run is, the figures of merit, a figure) belongs to the plugin command that uses it (for
+the crane, ``python -m master sweep`` of the ``crane_scenarios`` package); it imports this module, never
+the other way round.
 
 - **Parameter space**: :func:`parameter_space` reads a sweep file's ``[grid]`` (every combination) and
   ``[sample]`` (a seeded random sample) tables; :func:`settable_variables` and :func:`normalise_values`
   check the names and values against the FMUs of a system file without loading any FMU.
 - **Run identity**: :func:`run_identifier` is the run's index and a short hash of what defines it, so a rerun
   of the same sweep finds the same folders ``OUT/runs/<id>/``.
-- **One run**: :func:`execute_run` is the Dask task. It runs ``python -m master ...`` in a fresh child
-  process (``python -m master.sweep`` is that child's entry point), so Python FMU module state never leaks
-  from one run into the next and a crashing FMU takes down only its own process; it returns the exit code
-  and the run's ``summary.json``.
+- **One run**: :func:`execute_run` is the Dask task. It runs ``python -m master ARGUMENTS`` in a fresh
+  child process (``python -m master.sweep`` is that child's entry point, :func:`master.cli.main` with the
+  run's arguments, so a plugin's command such as ``run SCENARIO`` is found through its entry point as on the
+  command line), so Python FMU module state never leaks from one run into the next and a crashing FMU takes
+  down only its own process; it returns the exit code and the run's ``summary.json``.
 - **The sweep**: :func:`run_sweep` skips runs whose ``summary.json`` says ``completed``, submits the others,
   and rewrites ``OUT/sweep.csv`` (and ``sweep.parquet`` if pyarrow is importable) atomically each time a run
   finishes. Ctrl-C (or SIGTERM) asks the running runs to stop after their current step, keeps every

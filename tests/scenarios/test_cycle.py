@@ -341,7 +341,8 @@ def _fake_run(monkeypatch, summary: dict, status: str = "completed") -> None:
     ],
 )
 def test_require_demands_exit_code(monkeypatch, capsys, tmp_path, kind, status, flag, code):
-    from master.cli import build_parser, run_scenario_command
+    from crane_scenarios.cli import run_scenario_command
+    from master.cli import build_parser
 
     _fake_run(monkeypatch, evaluate(cycle_run(kind)), status)
     arguments = ["run", "benchmark", "--out", str(tmp_path), *(["--require-demands"] if flag else [])]

@@ -1,0 +1,66 @@
+"""The command line's plugins: the crane's commands come from the entry point group ``master.commands``,
+and the master runs ``simulate`` without any plugin."""
+
+from __future__ import annotations
+
+import argparse
+from importlib.metadata import EntryPoint, entry_points
+
+import pytest
+
+import master.cli
+from master.cli import COMMAND_GROUP, EXIT_BAD_INPUT, build_parser, build_parser_and_handlers
+
+CRANE_COMMANDS = {"list", "run", "sweep"}
+
+
+def test_the_group_is_registered_and_provides_list_run_and_sweep():
+    found = {entry_point.name: entry_point for entry_point in entry_points(group=COMMAND_GROUP)}
+    assert set(found) >= CRANE_COMMANDS, f"is the project installed (pip install -e .)? found {found}"
+    for name in CRANE_COMMANDS:
+        assert found[name].module == "crane_scenarios.cli"
+        assert callable(found[name].load())
+
+
+def test_the_parser_has_the_master_and_the_plugin_commands():
+    parser, handlers = build_parser_and_handlers()
+    assert set(handlers) >= {"simulate", *CRANE_COMMANDS}
+    assert list(handlers)[:4] == ["simulate", "list", "run", "sweep"]  # the order of the help text
+    arguments = parser.parse_args(["run", "benchmark", "--require-demands", "--set", "a.b=1"])
+    assert arguments.command == "run" and arguments.require_demands and arguments.set == ["a.b=1"]
+    assert parser.parse_args(["sweep", "leakage", "--out", "x"]).out == "x"
+
+
+def without_plugins(monkeypatch, *entry_points_found: EntryPoint) -> None:
+    monkeypatch.setattr(master.cli, "entry_points", lambda group: list(entry_points_found))
+
+
+def test_without_a_plugin_the_master_still_simulates(monkeypatch, capsys):
+    without_plugins(monkeypatch)
+    parser, handlers = build_parser_and_handlers()
+    assert set(handlers) == {"simulate"}
+    assert parser.parse_args(["simulate", "system.ssp", "--stop-time", "1"]).stop_time == 1.0
+    with pytest.raises(SystemExit) as raised:
+        parser.parse_args(["run", "benchmark"])
+    assert raised.value.code == EXIT_BAD_INPUT
+    assert "invalid choice: 'run'" in capsys.readouterr().err
+
+
+def test_a_plugin_that_cannot_be_loaded_is_left_out_with_a_warning(monkeypatch, capsys):
+    broken = EntryPoint("broken", "no_such_module_of_a_plugin:add", COMMAND_GROUP)
+    without_plugins(monkeypatch, broken)
+    parser = build_parser()
+    assert "broken" in capsys.readouterr().err
+    assert parser.parse_args(["simulate", "system.ssp"]).command == "simulate"
+
+
+def add_greet(commands: argparse._SubParsersAction):
+    commands.add_parser("greet").add_argument("who")
+    return lambda arguments: len(arguments.who)
+
+
+def test_a_plugin_adds_its_command_and_its_handler_runs_it(monkeypatch):
+    without_plugins(monkeypatch, EntryPoint("greet", f"{__name__}:add_greet", COMMAND_GROUP))
+    parser, handlers = build_parser_and_handlers()
+    arguments = parser.parse_args(["greet", "crane"])
+    assert handlers[arguments.command](arguments) == 5
