@@ -18,7 +18,8 @@ Exit codes: 0 the run completed; 1 the run failed during stepping (results up to
 2 bad input (a file, component, variable or option; nothing was run); 3 an internal error of the master
 (with its traceback); 4 ``run --require-demands`` only: the run completed but its hold cycle did not
 complete or it missed a hard demand of chapter 3 (docs/scenarios.md); 130 interrupted by SIGINT or SIGTERM
-(results so far are written). For ``sweep``: 0
+(results so far are written); 141 the reader of the printed output went away (a closed pipe; what was
+computed is written). For ``sweep``: 0
 every run completed, 1 at least one run failed (its row says why), 2 a bad sweep file, 130 interrupted.
 
 The process ends with ``os._exit`` after flushing its output: pythonfmu 0.7 can abort the interpreter's
@@ -43,6 +44,7 @@ from master.errors import MasterError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL_ERROR, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 EXIT_DEMANDS_NOT_MET = 4  # run --require-demands: the cycle did not complete or a hard demand was missed
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, as a shell reports a process that wrote to a closed pipe
 
 COMMAND_GROUP = "master.commands"
 """The entry point group of the commands that plugins add to ``python -m master``."""
@@ -296,6 +298,9 @@ def main(argv: list[str] | None = None) -> None:
     except KeyboardInterrupt:
         print("interrupted before the first step: nothing was written", file=sys.stderr)
         code = EXIT_INTERRUPTED
+    except BrokenPipeError:  # the reader went away (`... | head`): what was computed is written already
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        code = EXIT_BROKEN_PIPE
     except Exception:  # a bug of the master itself: show it, and still end the process cleanly
         traceback.print_exc()
         code = EXIT_INTERNAL_ERROR

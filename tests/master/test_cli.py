@@ -17,7 +17,7 @@ import time
 import numpy as np
 import pytest
 
-from master.cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK
+from master.cli import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK
 
 from .conftest import ROOT
 
@@ -334,3 +334,17 @@ def test_realtime_paces_to_the_wall_clock(example_fmus, run_cli, tmp_path):
     assert summary["wall_time_s"] >= 1.5  # it cannot finish before the simulated time has passed
     assert time.perf_counter() - started >= 1.5
     assert summary["realtime_overruns"] >= 0 and "real-time overruns" in process.stdout
+
+
+def test_a_reader_that_goes_away_ends_the_master_quietly_with_141():
+    """`python -m master list | head -1`: no traceback, exit code 128 + SIGPIPE as a shell reports it."""
+    process = subprocess.Popen(
+        [sys.executable, "-m", "master", "list"],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    process.stdout.close()  # before the master prints its first line (its start takes far longer)
+    _, error = process.communicate(timeout=120)
+    assert process.returncode == EXIT_BROKEN_PIPE, error
+    assert b"Traceback" not in error
