@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.cross_check.validate_vendor_repo import validate_test_fmu
-from fmpy.util import read_csv, read_ref_opt_file, validate_result
+from fmpy.util import read_csv, read_ref_opt_file, validate_result, validate_signal
 
 from master.fmu_cache import unpack_fmu
 
@@ -87,6 +87,24 @@ def deviations(result: np.ndarray, reference: np.ndarray) -> dict[str, float]:
     return worst
 
 
+def outliers_that_differ(result: np.ndarray, reference: np.ndarray) -> dict[str, list[float]]:
+    """The times at which fmpy's band test (validate_signal, the core of validate_result) finds an outlier
+    and the result differs from the reference by more than RELATIVE_TOLERANCE of the signal's largest value;
+    ``result`` sampled at the reference's times."""
+    found = {}
+    for name in reference.dtype.names[1:]:
+        if name not in result.dtype.names:
+            continue
+        outliers = validate_signal(
+            t=result["time"], y=result[name], t_ref=reference["time"], y_ref=reference[name]
+        )[3]
+        scale = max(float(np.max(np.abs(reference[name]))), 1e-300)
+        differs = np.abs(result[name].astype(float) - reference[name]) > RELATIVE_TOLERANCE * scale
+        if np.any(outliers & differs):
+            found[name] = [float(t) for t in result["time"][outliers & differs][:5]]
+    return found
+
+
 @pytest.fixture(scope="module")
 def replays(project_build):
     return {model: replay(project_build, model) for model in CROSS_CHECK_MODELS}
@@ -129,10 +147,12 @@ def test_the_fmu_alone_reproduces_its_reference(project_build, replays, model):
     result = replays[model]
     # fmpy's band test at the reference's output interval (5 ms), as the cross-check rules compare a tool's
     # result: at 1 ms the replay shows the torsion mode (124 rad/s) that the benchmark's reopening excites
-    # between the reference's samples, outside a band drawn through them; the value-by-value check below
-    # compares every reference sample.
+    # between the reference's samples, outside a band drawn through them. Even at the reference's own times
+    # fmpy's band (drawn through time-shifted copies of the reference) can leave out the reference's own value
+    # at a sharp peak of that mode (spring_angular_velocity at 15.92 s): an outlier counts only where the
+    # replay differs from the reference there, beyond the 1e-9 of the value-by-value check below.
     at_reference_times = result[np.searchsorted(result["time"], reference["time"])]
-    assert validate_result(at_reference_times, reference) == 0.0
+    assert outliers_that_differ(at_reference_times, reference) == {}
     worst = deviations(result, reference)
     assert max(worst.values()) <= RELATIVE_TOLERANCE, worst
 
@@ -158,6 +178,9 @@ def test_a_perturbed_reference_fails(project_build, replays):
     later = perturbed["time"] > 0.5 * perturbed["time"][-1]
     perturbed["pressure_A"][later] += 0.5 * np.ptp(reference["pressure_A"])
     assert validate_result(replays["CraneHydraulics"], perturbed) > 0.0
+    result = replays["CraneHydraulics"]
+    at_reference_times = result[np.searchsorted(result["time"], perturbed["time"])]
+    assert list(outliers_that_differ(at_reference_times, perturbed)) == ["pressure_A"]
     assert deviations(replays["CraneHydraulics"], perturbed)["pressure_A"] > 0.1
 
 
