@@ -2,12 +2,12 @@
 and each FMU replayed alone by fmpy with its ``_in.csv`` and ``_start.ssv`` reproduces its ``_ref.csv``.
 
 The references are recorded from the co-simulation of the benchmark scenario; the replay is another host
-(fmpy's ``simulate_fmu``, one FMU, inputs from the CSV). It passes ``fmpy.util.validate_result`` (a band of
-10 % of each signal's range, so loose that it cannot tell a wrong start value) and agrees value by value to
-1e-9 relative to each signal's largest magnitude (measured: identical for the controller, within 1e-12 for the
-others, whose integrators see the step size that fmpy computes as a difference of two times). A perturbed
-reference fails both, the FMU's default start values fail the value-by-value check, and the files rebuild
-byte for byte.
+(fmpy's ``simulate_fmu``, one FMU, inputs from the CSV). It passes fmpy's band test (a band of 10 % of each
+signal's range, so loose that it cannot tell a wrong start value) wherever it differs from the reference, and
+agrees value by value to 1e-9 relative to each signal's largest magnitude (measured: identical for the
+controller, within 1e-12 for the others, whose integrators see the step size that fmpy computes as a
+difference of two times). A perturbed reference fails both, the FMU's default start values fail the
+value-by-value check, and the files rebuild byte for byte.
 """
 
 from __future__ import annotations
