@@ -13,7 +13,7 @@ import numpy as np
 from pythonfmu.enums import Fmi2Status
 
 from crane_controller.fmu_support import CraneFmu, ModelError, samples_in_step
-from crane_controller.mode_logic import FALLBACK_TEXTS, SENSOR_NAMES, Fallback, Mode, Reason
+from crane_controller.mode_logic import FALLBACK_OF_REASON, FALLBACK_TEXTS, SENSOR_NAMES, Mode
 from crane_controller.reference_pressure import RigidBoomModel
 from crane_controller.rig_constants import BOOM_ANGLE_MAX, BOOM_ANGLE_MIN, MOTOR_SPEED_LIMIT, SAMPLE_TIME
 from crane_controller.supervisor import ControllerError, ControllerSettings, Measurements, Supervisor
@@ -44,10 +44,6 @@ _OUTPUT_FIELDS = {
     "controller_warning": "controller_warning",
 }
 _OUTPUT_NAMES = tuple(_OUTPUT_FIELDS)
-_FALLBACK_OF_REASON = {
-    int(Reason.HOLD_ENTRY_TIMEOUT): Fallback.HOLD_ON_SETTLED_ERROR,
-    int(Reason.PRESSURE_TIMEOUT): Fallback.PRESSURE_NOT_MATCHED,
-}
 _read_commands = operator.attrgetter(*_OUTPUT_FIELDS.values())
 
 
@@ -426,8 +422,8 @@ class CraneController(CraneFmu):
                 f"(motor speed 0, POCVs closed) until reset; {self._physical_range_text(index)}",
                 Fmi2Status.warning,
             )
-        elif commands.mode_change_reason in _FALLBACK_OF_REASON:
-            fallback = _FALLBACK_OF_REASON[commands.mode_change_reason]
+        elif commands.mode_change_reason in FALLBACK_OF_REASON:
+            fallback = FALLBACK_OF_REASON[commands.mode_change_reason]
             self.log(
                 f"t = {time:.3f} s: mode {Mode(previous_mode).name} -> {Mode(commands.mode).name} "
                 f"(reason {commands.mode_change_reason}): {FALLBACK_TEXTS[fallback]}; "

@@ -31,10 +31,9 @@ win from a steady error.
 
 from __future__ import annotations
 
+from .feedforward import velocity_feedforward
 from .rig_constants import (
     DISPLACEMENT_PER_RADIAN,
-    EXTERNAL_LEAKAGE_COEFFICIENT,
-    INTERNAL_LEAKAGE_COEFFICIENT,
     PISTON_AREA,
     VOLUMETRIC_EFFICIENCY,
 )
@@ -77,11 +76,10 @@ def nominal_leakage_speed(
 ) -> float:
     """Motor speed [rad/s] that replaces the nominal pump's A-line leakage (eq 7.2's leakage terms).
 
-    (K_L,ext (p_PA - p_acc) + K_L,int (p_PA - p_PB)) / (K_V eta_p), pressures in Pa.
+    (K_L,ext (p_PA - p_acc) + K_L,int (p_PA - p_PB)) / (K_V eta_p), pressures in Pa: the VFF of eq 7.2 with
+    the piston at rest (``feedforward.velocity_feedforward``, whose sum this is to the last bit).
     """
-    flow = EXTERNAL_LEAKAGE_COEFFICIENT * (pump_pressure_a - accumulator_pressure)
-    flow += INTERNAL_LEAKAGE_COEFFICIENT * (pump_pressure_a - pump_pressure_b)
-    return flow / (DISPLACEMENT_PER_RADIAN * VOLUMETRIC_EFFICIENCY)
+    return velocity_feedforward(0.0, pump_pressure_a, pump_pressure_b, accumulator_pressure)
 
 
 class AngularVelocityFilter:

@@ -120,6 +120,12 @@ FALLBACK_TEXTS = {
 }
 """What each warning bit means, for log messages and reports."""
 
+FALLBACK_OF_REASON = {
+    int(Reason.HOLD_ENTRY_TIMEOUT): Fallback.HOLD_ON_SETTLED_ERROR,
+    int(Reason.PRESSURE_TIMEOUT): Fallback.PRESSURE_NOT_MATCHED,
+}
+"""The fallback that a mode change's reason (its timeout) stands for."""
+
 
 SENSOR_NAMES = (
     "boom_angle",
