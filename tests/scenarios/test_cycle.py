@@ -364,3 +364,18 @@ def test_require_demands_fails_a_real_run_that_stops_before_the_hold(run_cli_mai
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["status"] == "completed" and summary["cycle_completed"] is False
     assert summary["missing_stages"] == list(STAGES)
+
+
+def test_the_controller_defaults_are_the_controller_fmus_own(crane_system):
+    """cycle.CONTROLLER_DEFAULTS (which decide a scenario's stages) are the start values in the built
+    CraneController.fmu's modelDescription.xml: a changed FMU default cannot leave them behind."""
+    from fmpy import read_model_description
+
+    from crane_scenarios.cycle import CONTROLLER_DEFAULTS
+
+    description = read_model_description(str(crane_system.parent / "fmus" / "CraneController.fmu"))
+    starts = {variable.name: variable for variable in description.modelVariables}
+    for name, default in CONTROLLER_DEFAULTS.items():
+        variable = starts[name]
+        start = variable.start == "true" if variable.type == "Boolean" else int(variable.start)
+        assert (type(start), start) == (type(default), default), name
