@@ -33,7 +33,12 @@ DEFAULT_START_ANGLE = -0.3  # [rad] START_BOOM_ANGLE of crane_build/crane_system
 _STATIC_BALANCE = (
     "import sys\n"
     "from crane_mechanics import BoomParameters, static_cylinder_force\n"
-    "boom = BoomParameters.with_ballast(float(sys.argv[2]))\n"
+    "from crane_mechanics.fmu_variables import BALLAST_PARAMETER\n"
+    "name, _, unit, _, low, high = BALLAST_PARAMETER\n"
+    "ballast = float(sys.argv[2])\n"
+    "if ballast > high:  # above the mechanics FMU's range; a negative one with_ballast refuses itself\n"
+    "    sys.exit(f'ValueError: {name} = {ballast!r} is outside its range [{low!r}, {high!r}] {unit}')\n"
+    "boom = BoomParameters.with_ballast(ballast)\n"
     "print(repr(static_cylinder_force(float(sys.argv[1]), boom)))\n"
 )
 
@@ -41,7 +46,9 @@ _STATIC_BALANCE = (
 def holding_force(ballast_mass: float, boom_angle: float = DEFAULT_START_ANGLE) -> float:
     """Cylinder force [N] that holds the boom with ``ballast_mass`` [kg] at rest at ``boom_angle`` [rad].
 
-    A ballast or angle the mechanics refuse raises :class:`MasterError` with the mechanics' message.
+    A ballast or angle the mechanics refuse raises :class:`MasterError` with the mechanics' message (a
+    ballast above the mechanics FMU's range too: the hydraulics would otherwise fail first, on a rest state
+    beyond what the pump can hold).
     """
     environment = {**os.environ, "PYTHONPATH": str(MECHANICS_FOLDER)}
     done = subprocess.run(

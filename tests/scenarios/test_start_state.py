@@ -38,3 +38,10 @@ def test_a_ballast_the_mechanics_refuse_names_it():
     message = r"mechanics.ballast_mass = -5.0.*ballast_mass = -5.0 kg is not allowed"
     with pytest.raises(MasterError, match=message):
         holding_force(-5.0)
+
+
+def test_a_ballast_above_the_mechanics_fmus_range_is_refused_before_any_fmu_starts():
+    """3000 kg (the FMU allows 0-2000 kg) would need a rest state beyond the pump: named here instead."""
+    message = r"mechanics.ballast_mass = 3000.0, .*ballast_mass = 3000.0 is outside its range \[0.0, 2000.0\]"
+    with pytest.raises(MasterError, match=message):
+        holding_force(3000.0)

@@ -250,14 +250,14 @@ class HydraulicsModel:
         limit = self.parameters[MOTOR_SPEED_LIMIT]
         if abs(self.state[MOTOR_SPEED]) > limit:
             raise HydraulicsInputError(
-                f"initial motor_speed = {self.state[MOTOR_SPEED]!r} rad/s is outside "
-                f"[{-limit!r}, {limit!r}] rad/s"
+                f"initial motor_speed = {float(self.state[MOTOR_SPEED])!r} rad/s is outside "
+                f"[{-float(limit)!r}, {float(limit)!r}] rad/s"
             )
         names = circuit.STATE_NAMES
         for index in range(circuit.PRESSURE_COUNT):
             if not -1.0e5 <= self.state[index] <= 1.0e8:
                 raise HydraulicsInputError(
-                    f"initial {names[index]} = {self.state[index]!r} Pa is outside "
+                    f"initial {names[index]} = {float(self.state[index])!r} Pa is outside "
                     "[-100000.0, 100000000.0] Pa"
                 )
         if not 0.0 <= self.state[circuit.SPOOL_POSITION] <= 1.0:
