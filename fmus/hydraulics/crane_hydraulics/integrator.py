@@ -309,6 +309,12 @@ def _solve_stage(
     return -1
 
 
+# The stages' calls below spell out the same long argument lists (the step's motion, the Newton matrix and
+# its scratch arrays) instead of passing them as two tuples. The tuple form was measured (2-core machine,
+# fastest of 5, step_profile.py's hydraulics cycle): bit-identical results, but the model's step cost 4 %
+# more (12.9 against 12.4 us; most likely numba's reference counting of the arrays at each unpacking).
+# With the stage functions inlined (inline="always") the step cost was the same, but the first compilation
+# of the kernels took 1.6 s more CPU time (14.8 against 13.2 s), a cost every cold start pays.
 @njit(cache=True)
 def _substep(
     y,
