@@ -1,4 +1,9 @@
-"""Shared fixtures, and a clean process exit.
+"""Shared fixtures: the project's build, made once per test run; a clean process exit.
+
+The suite runs in parallel worker processes (pytest-xdist, ``-n auto`` in pyproject.toml). What is expensive
+and only read by the tests is made once per run and shared by the workers: ``project_build`` runs
+``python build.py --out FOLDER`` once, in a process of its own, under a file lock in the run's temporary
+folder; the crane FMUs, the example FMUs and the crane system of every fixture below come from it.
 
 pythonfmu 0.7 can abort the interpreter's exit-time cleanup after Python FMUs were loaded in the process
 ("corrupted double-linked list", exit code 134), even when every instance was freed. The test process loads
@@ -7,14 +12,22 @@ FMUs, so it ends with ``os._exit`` and pytest's own exit status, after pytest ha
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import importlib.util
 import os
 import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from types import ModuleType
 
 import pytest
+
+# Some fixtures build FMUs in the test process after other tests loaded Python FMUs in it. pythonfmu must
+# then already be the installed package: a Python FMU loaded first would make ``import pythonfmu`` find the
+# copy in its resources, which cannot build.
+import pythonfmu.builder  # noqa: F401  (imported at collection, before any test runs)
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -37,26 +50,77 @@ def build_script() -> ModuleType:
     return load_build_script()
 
 
-@pytest.fixture(scope="session")
-def example_fmus(build_script: ModuleType, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """The oscillator example (plant and PD controller FMUs and their .ssp), built once per session."""
-    folder = tmp_path_factory.mktemp("examples")
-    plant, controller, ssp = build_script.build_examples(folder)
-    return {"plant": plant, "controller": controller, "ssp": ssp, "folder": folder}
+def run_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The temporary folder of this test run that every worker process shares (pytest's own basetemp
+    without xdist; with it, the parent of the workers' basetemps)."""
+    basetemp = tmp_path_factory.getbasetemp()
+    return basetemp.parent if os.environ.get("PYTEST_XDIST_WORKER") else basetemp
+
+
+@contextlib.contextmanager
+def exclusive_lock(path: Path) -> Iterator[None]:
+    """Hold an exclusive lock on the file ``path`` (created if missing) across processes."""
+    with open(path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 @pytest.fixture(scope="session")
-def crane_fmu(build_script: ModuleType, tmp_path_factory: pytest.TempPathFactory):
-    """``crane_fmu("mechanics")``: that crane FMU, built from fmus/ by build.py once per session."""
-    built: dict[str, Path] = {}
+def project_build(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The output folder of a fresh ``python build.py --out FOLDER``: the crane FMUs in ``fmus/``, the
+    example in ``examples/``, ``crane.ssp`` and ``cross-check/``. Made once per test run and shared by the
+    workers; tests read it and write elsewhere.
+
+    The build runs in a process of its own: a process that has loaded Python FMUs (as the tests do) must not
+    import the FMUs' packages from fmus/ as building does, or an FMU loaded later would run that code in
+    place of its own.
+    """
+    shared = run_folder(tmp_path_factory)
+    out = shared / "project-build"
+    done = shared / "project-build.done"
+    with exclusive_lock(shared / "project-build.lock"):
+        if not done.is_file():
+            process = subprocess.run(
+                [sys.executable, str(ROOT / "build.py"), "--out", str(out)],
+                cwd=ROOT,
+                capture_output=True,
+                text=True,
+                timeout=900,
+                check=False,
+            )
+            assert process.returncode == 0, process.stdout[-3000:] + process.stderr[-3000:]
+            done.write_text("built\n")
+    return out
+
+
+@pytest.fixture(scope="session")
+def example_fmus(project_build: Path) -> dict[str, Path]:
+    """The oscillator example of the project's build: plant and PD controller FMUs and their .ssp."""
+    folder = project_build / "examples"
+    return {
+        "plant": folder / "OscillatorPlant.fmu",
+        "controller": folder / "PdController.fmu",
+        "ssp": folder / "oscillator.ssp",
+        "folder": folder,
+    }
+
+
+def crane_model_name(folder_name: str) -> str:
+    """The model name of the crane FMU built from fmus/FOLDER: ``rigid_boom`` -> ``CraneRigidBoom``."""
+    return "Crane" + "".join(part.capitalize() for part in folder_name.split("_"))
+
+
+@pytest.fixture(scope="session")
+def crane_fmu(project_build: Path):
+    """``crane_fmu("mechanics")``: that crane FMU, built from fmus/ by the project's build."""
 
     def get(name: str) -> Path:
-        if name not in built:
-            script, project_files = build_script.crane_fmu_sources()[name]
-            built[name] = build_script.build_fmu(
-                script, project_files, tmp_path_factory.mktemp(f"{name}-fmu")
-            )
-        return built[name]
+        fmu = project_build / "fmus" / f"{crane_model_name(name)}.fmu"
+        assert fmu.is_file(), f"build.py made no {fmu.name} (from fmus/{name})"
+        return fmu
 
     return get
 
@@ -94,6 +158,26 @@ def run_cli():
         )
 
     return run
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """The longest files first: the workers take whole files in this order, so that the long ones start at
+    once and the short ones fill in at the end (longest processing time first).
+
+    A file's length is its ``pytestmark`` ``duration(seconds=...)``: about how long the file runs alone,
+    from ``--durations``, rounded (a scheduling hint; it changes no result); then whether it has slow tests;
+    otherwise the files keep their order.
+    """
+    length: dict[Path, tuple[float, bool]] = {}
+    for item in items:
+        mark = item.get_closest_marker("duration")
+        seconds = float(mark.kwargs["seconds"]) if mark is not None else 0.0
+        previous_seconds, previous_slow = length.get(item.path, (0.0, False))
+        length[item.path] = (
+            max(previous_seconds, seconds),
+            previous_slow or item.get_closest_marker("slow") is not None,
+        )
+    items.sort(key=lambda item: (-length[item.path][0], not length[item.path][1]))
 
 
 _exit_status: list[int] = []

@@ -6,18 +6,26 @@ bytes as the package's functions."""
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
 import pytest
 from fmpy.validation import validate_fmu
 
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def built_files(folder: Path) -> dict[str, Path]:
+    """The FMUs and system files of a build.py output folder, by file name."""
+    return {path.name: path for path in sorted(folder.rglob("*")) if path.suffix in (".fmu", ".ssp")}
+
 
 @pytest.fixture(scope="module")
-def built(build_script, tmp_path_factory) -> dict[str, Path]:
-    folder = tmp_path_factory.mktemp("build")
-    assert build_script.main(["--out", str(folder)]) == 0
-    return {path.name: path for path in sorted(folder.rglob("*")) if path.suffix in (".fmu", ".ssp")}
+def built(project_build) -> dict[str, Path]:
+    """What ``python build.py --out FOLDER`` made (tests/conftest.py's project_build)."""
+    return built_files(project_build)
 
 
 def test_every_fmu_passes_fmpy_validate(built):
@@ -27,9 +35,17 @@ def test_every_fmu_passes_fmpy_validate(built):
         assert validate_fmu(str(path)) == [], path.name
 
 
-def test_rebuilding_gives_identical_bytes(build_script, built, tmp_path):
-    assert build_script.main(["--out", str(tmp_path)]) == 0
-    again = {path.name: path for path in tmp_path.rglob("*") if path.suffix in (".fmu", ".ssp")}
+def test_rebuilding_gives_identical_bytes(built, tmp_path):
+    process = subprocess.run(
+        [sys.executable, str(ROOT / "build.py"), "--out", str(tmp_path)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=900,
+        check=False,
+    )
+    assert process.returncode == 0, process.stdout[-3000:] + process.stderr[-3000:]
+    again = built_files(tmp_path)
     assert sorted(again) == sorted(built)
     for name, path in built.items():
         assert path.read_bytes() == again[name].read_bytes(), name

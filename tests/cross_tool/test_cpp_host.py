@@ -29,6 +29,8 @@ import pytest
 from crane_scenarios.scenario import load_scenario
 from master import simulate
 
+pytestmark = pytest.mark.duration(seconds=35)  # a scheduling hint (tests/conftest.py)
+
 STEP_SIZE = 1e-3
 PRINTED = 0.5e-6  # ecos prints values with 6 decimals
 

@@ -10,6 +10,8 @@ from master import simulate
 
 from .test_other_masters import read_csv, run_other_master
 
+pytestmark = pytest.mark.duration(seconds=95)  # a scheduling hint (tests/conftest.py)
+
 CONTRACT_OUTPUTS = [
     "hydraulics.cylinder_force",
     "hydraulics.pressure_A",

@@ -27,7 +27,7 @@ from crane_scenarios.scenario import load_scenario
 from .other_masters import PROXY
 from .test_other_masters import read_csv
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.duration(seconds=45)]
 
 HERE = Path(__file__).resolve().parent
 STOP_TIME = 5.0  # the move up starts at 4 s

@@ -14,13 +14,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from crane_hydraulics import OUTPUT_NAMES, HydraulicsModel
 from crane_hydraulics.equilibrium import equilibrium_state
 from crane_hydraulics.parameters import parameter_array
-from tests.fmi_host import FMI_DISCARD, FMI_OK, FmuInstance
+from tests.fmi_host import FMI_DISCARD, FMI_OK, FmuInstance, unpack_once
 
 ROOT = Path(__file__).resolve().parents[2]
 RPM = 2 * math.pi / 60
@@ -50,9 +50,7 @@ def unzipped(hydraulics_fmu) -> str:
     for stale in cache.glob("hydraulics-*"):  # unpacked copies of earlier builds
         if stale != folder:
             shutil.rmtree(stale, ignore_errors=True)
-    if not (folder / "modelDescription.xml").is_file():
-        extract(str(hydraulics_fmu), unzipdir=str(folder))
-    return str(folder)
+    return str(unpack_once(hydraulics_fmu, folder))
 
 
 @pytest.fixture

@@ -18,9 +18,17 @@ from pathlib import Path
 from types import ModuleType
 
 import pytest
-from fmpy import extract
 
-from tests.fmi_host import FMI_DISCARD, FMI_ERROR, FMI_FATAL, FMI_OK, FMI_WARNING, Port, RobustFmu
+from tests.fmi_host import (
+    FMI_DISCARD,
+    FMI_ERROR,
+    FMI_FATAL,
+    FMI_OK,
+    FMI_WARNING,
+    Port,
+    RobustFmu,
+    unpack_once,
+)
 
 __all__ = ["FMI_DISCARD", "FMI_ERROR", "FMI_FATAL", "FMI_OK", "FMI_WARNING", "Port", "RobustFmu"]
 
@@ -43,9 +51,7 @@ def _unpacked_folder(fmu: Path, name: str) -> Path:
         for stale in cache.glob(f"{prefix}-*"):
             if stale != folder:
                 shutil.rmtree(stale, ignore_errors=True)
-    if not (folder / "modelDescription.xml").is_file():
-        extract(str(fmu), unzipdir=str(folder))
-    return folder
+    return unpack_once(fmu, folder)
 
 
 @pytest.fixture(scope="session")

@@ -19,7 +19,7 @@ import pytest
 
 from tests.robustness.conftest import FMI_OK
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.duration(seconds=85)]
 
 SIMULATED_TIME = 600.0  # [s]
 MEMORY_GROWTH_LIMIT = 20.0  # [MB]

@@ -8,11 +8,9 @@ from crane_scenarios.runner import run_scenario
 
 
 @pytest.fixture(scope="session")
-def crane_system(build_script, tmp_path_factory):
-    """build/crane.ssp made by build.py into a temporary folder (the FMUs unpack into the shared cache)."""
-    folder = tmp_path_factory.mktemp("crane-build")
-    assert build_script.main(["--out", str(folder)]) == 0
-    return folder / "crane.ssp"
+def crane_system(project_build):
+    """The crane.ssp of the project's build (tests/conftest.py; the FMUs unpack into the shared cache)."""
+    return project_build / "crane.ssp"
 
 
 @pytest.fixture(scope="session")

@@ -13,8 +13,6 @@ against 1e-10).
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -32,16 +30,10 @@ from crane_scenarios.scenario import load_scenario
 from master import simulate
 from master.system_structure import load_system_structure
 
+pytestmark = pytest.mark.duration(seconds=100)  # a scheduling hint (tests/conftest.py)
+
 POSITION_TOLERANCE = 0.1e-3  # [m] docs/validation.md
 PRESSURE_TOLERANCE = 1.0e5  # [Pa] docs/validation.md
-
-
-@pytest.fixture(scope="session")
-def crane_system(build_script, tmp_path_factory) -> Path:
-    """build/crane.ssp, built from fmus/ into a temporary folder once per session."""
-    folder = tmp_path_factory.mktemp("crane-build")
-    assert build_script.main(["--out", str(folder)]) == 0
-    return folder / "crane.ssp"
 
 
 def deviations(cosimulation, reference) -> tuple[float, float]:

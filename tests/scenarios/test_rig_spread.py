@@ -15,7 +15,7 @@ import pytest
 
 from crane_scenarios.runner import run_scenario
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.duration(seconds=170)]
 
 THESIS_SCENARIOS_WITH_A_HOLD = (
     "benchmark-thesis-controller",

@@ -5,7 +5,6 @@ from __future__ import annotations
 import logging
 import os
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -14,24 +13,11 @@ from tests.sweep.helpers import ROOT, sweep_command
 
 
 @pytest.fixture(scope="session")
-def crane_system(tmp_path_factory) -> Path:
-    """build/crane.ssp made by build.py into a temporary folder, as tests/scenarios' fixture does.
-
-    But in a new process: building imports the FMUs' packages from fmus/ into the building process, and an
-    FMU loaded there later would run that code in place of its own (nothing loads FMUs in this test process
-    either; every run of these tests is a process of its own).
-    """
-    folder = tmp_path_factory.mktemp("crane-build")
-    built = subprocess.run(
-        [sys.executable, "build.py", "--out", str(folder)],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=900,
-        check=False,
-    )
-    assert built.returncode == 0, built.stdout + built.stderr
-    return folder / "crane.ssp"
+def crane_system(project_build) -> Path:
+    """The crane.ssp of the project's build (tests/conftest.py: made in a process of its own, since building
+    imports the FMUs' packages from fmus/ and an FMU loaded later would run that code in place of its own;
+    every run of these tests is a process of its own)."""
+    return project_build / "crane.ssp"
 
 
 @pytest.fixture(scope="module")

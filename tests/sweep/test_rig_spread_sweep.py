@@ -14,7 +14,7 @@ import pytest
 from crane_scenarios.sweep import run_sweep_file
 from tests.sweep.helpers import ROOT
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.duration(seconds=300)]
 
 AIR = "hydraulics.air_volume_fraction"
 
