@@ -1,8 +1,13 @@
 """From a continuous first-order design to the difference equation that runs every sample.
 
 Every linear block of the controller (the PI integrator, the lead network, the high-pass pressure filter) is a
-transfer function of first order, b(s)/a(s) with deg b <= deg a <= 1. At design time it is turned into a
-state-space model, discretised with :func:`scipy.signal.cont2discrete`, and stepped as
+transfer function of first order, b(s)/a(s) with deg b <= deg a <= 1. At design time it is turned into its
+controller canonical state-space model (as :func:`scipy.signal.tf2ss` gives it)
+
+    dx/dt = a_c x + b_c u,   y = c_c x + d_c u,   with a_c = -a1/a0, b_c = 1, c_c = b1/a0 - (b0/a0)(a1/a0),
+                                                      d_c = b0/a0,
+
+discretised with sample time T as :func:`scipy.signal.cont2discrete` does, and stepped as
 
     y[k]   = C x[k] + D u[k]
     x[k+1] = A x[k] + B u[k]
@@ -11,10 +16,20 @@ with scalar A, B, C, D. Two methods are offered:
 
 ``"tustin"``
     The bilinear transform s = (2/T)(z - 1)/(z + 1): the frequency response matches the continuous one up to
-    the frequency warping (2/T) tan(omega T/2), a 0.08 % shift at 100 rad/s for T = 1 ms.
+    the frequency warping (2/T) tan(omega T/2), a 0.08 % shift at 100 rad/s for T = 1 ms. With one state,
+    cont2discrete's generalised bilinear map (alpha = 1/2) is
+
+        A = (1 + a_c T/2)/(1 - a_c T/2),  B = T/(1 - a_c T/2),  C = c_c/(1 - a_c T/2),  D = d_c + c_c B/2.
+
 ``"exact"``
     The zero-order-hold equivalent: exact at the sampling instants for an input held constant over each
-    sample (as the real target holds its measurements), i.e. step responses agree exactly at the samples.
+    sample (as the real target holds its measurements), i.e. step responses agree exactly at the samples:
+    [[A, B], [0, 1]] = expm([[a_c, b_c], [0, 0]] T), C = c_c, D = d_c.
+
+Neither imports :mod:`scipy.signal` (most of a second to import, and the controller FMU would pay it at every
+start): the canonical form and the bilinear map are written out with the same floating-point operations
+as scipy's, and the zero-order hold calls :func:`scipy.linalg.expm` on the same matrix as cont2discrete, so
+both give scipy's coefficients bit for bit (tests/controller/test_discretisation_against_scipy.py).
 """
 
 from __future__ import annotations
@@ -22,12 +37,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.signal import cont2discrete, tf2ss
 
 DISCRETISATION_METHODS = ("tustin", "exact")
 """Names accepted by :func:`discretise_first_order`; the FMU parameter numbers them 0 and 1."""
-
-_SCIPY_METHOD = {"tustin": "bilinear", "exact": "zoh"}
 
 
 class FirstOrderSection:
@@ -81,15 +93,60 @@ def discretise_first_order(
 
     ``sample_time`` [s]; ``method`` is ``"tustin"`` or ``"exact"`` (see the module docstring).
     """
-    if method not in _SCIPY_METHOD:
+    if method not in DISCRETISATION_METHODS:
         raise ValueError(f"unknown discretisation method {method!r}; use one of {DISCRETISATION_METHODS}")
     numerator = np.atleast_1d(np.asarray(numerator, dtype=float))
     denominator = np.atleast_1d(np.asarray(denominator, dtype=float))
     if len(denominator) != 2 or len(numerator) > 2 or denominator[0] == 0.0:
         raise ValueError("discretise_first_order needs a proper transfer function of first order")
-    a, b, c, d = tf2ss(numerator, denominator)
-    ad, bd, cd, dd, _ = cont2discrete((a, b, c, d), sample_time, method=_SCIPY_METHOD[method])
-    return FirstOrderSection(ad[0, 0], bd[0, 0], cd[0, 0], dd[0, 0])
+    state, input_gain, output_gain, feedthrough = _canonical_form(
+        [float(value) for value in numerator], float(denominator[0]), float(denominator[1])
+    )
+    if method == "tustin":
+        return _bilinear(state, input_gain, output_gain, feedthrough, float(sample_time))
+    return _zero_order_hold(state, input_gain, output_gain, feedthrough, float(sample_time))
+
+
+def _canonical_form(
+    numerator: list[float], leading: float, constant: float
+) -> tuple[float, float, float, float]:
+    """(a_c, b_c, c_c, d_c) of (b0 s + b1)/(leading s + constant), or of b1/(leading s + constant).
+
+    The operations of scipy.signal.tf2ss after its normalisation by the leading coefficient, one state.
+    (tf2ss also drops a leading numerator coefficient of at most 1e-14 after normalisation, warning that the
+    result may be meaningless; it is kept here, so such a section is the transfer function as given.)
+    """
+    pole_term = constant / leading
+    if len(numerator) == 2:
+        direct = numerator[0] / leading
+        return -pole_term, 1.0, numerator[1] / leading - direct * pole_term, direct
+    return -pole_term, 1.0, numerator[0] / leading, 0.0
+
+
+def _bilinear(
+    state: float, input_gain: float, output_gain: float, feedthrough: float, sample_time: float
+) -> FirstOrderSection:
+    """Tustin: scipy.signal.cont2discrete's "gbt" with alpha = 1/2, its operations for one state.
+
+    Hand-written because with one state each of cont2discrete's linear solves is one division (what LAPACK
+    computes for a 1 x 1 system), and cont2discrete itself would import scipy.signal.
+    """
+    half = 0.5 * sample_time
+    denominator = 1.0 - half * state  # I - alpha T A
+    a = (1.0 + half * state) / denominator  # (I - alpha T A)^-1 (I + (1 - alpha) T A)
+    b = sample_time * input_gain / denominator  # (I - alpha T A)^-1 T B
+    c = output_gain / denominator  # C (I - alpha T A)^-1
+    return FirstOrderSection(a, b, c, feedthrough + 0.5 * (output_gain * b))  # D + alpha C B_d
+
+
+def _zero_order_hold(
+    state: float, input_gain: float, output_gain: float, feedthrough: float, sample_time: float
+) -> FirstOrderSection:
+    """The zero-order-hold equivalent: expm([[A, B], [0, 0]] T) = [[A_d, B_d], [0, 1]], as cont2discrete."""
+    from scipy.linalg import expm  # only for this method: the default (Tustin) needs no scipy at load
+
+    exponential = expm(sample_time * np.array([[state, input_gain], [0.0, 0.0]]))
+    return FirstOrderSection(exponential[0, 0], exponential[0, 1], output_gain, feedthrough)
 
 
 def discrete_frequency_response(section: FirstOrderSection, frequencies: np.ndarray, sample_time: float):
