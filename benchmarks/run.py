@@ -1,24 +1,34 @@
 """Measure the co-simulation's speed on this machine, print a table and write benchmarks/results.json.
 
-    python benchmarks/run.py [--steps 5000] [--repeats 3] [--memory-run 120] [--skip-startup]
-                             [--skip-monolithic]
+    python benchmarks/run.py [--steps 5000] [--repeats 3] [--start-repeats 5] [--cold-repeats 2]
+                             [--memory-run 120] [--skip-startup] [--skip-sweep] [--skip-monolithic]
 
-What it measures (nothing is asserted: the numbers depend on the machine and its load):
+What it measures (nothing is asserted: the numbers depend on the machine and its load). Each figure with a
+target is printed next to it:
 
-1. the real-time factor of the ``benchmark`` scenario through ``python -m master run`` (a subprocess), run
-   ``--repeats`` times: the fastest run is the headline, the median and every run are kept too (this
-   machine kind's speed drifts by up to a factor of 1.5 from one run to the next, with other tenants' load);
+1. the ``benchmark`` scenario through ``python -m master run`` (a subprocess), run ``--repeats`` times:
+   the real-time factor end to end, 27 s simulated over the whole process's wall time (start, stepping,
+   writing the results, the figures of merit; target >= 8), and the real-time factor while stepping; the
+   fastest run is the headline, the median and every run are kept too (this machine kind's speed drifts
+   by up to a factor of 1.5 from one run to the next, with other tenants' load);
 2. wall time per 1 ms step of each FMU's doStep and of its input/output exchange, inside the same
    Gauss-Seidel loop the master runs, and the master's own overhead (the step minus the FMI calls);
 3. the FMI floor in the same run: for each crane FMU an empty pythonfmu FMU with the same variables (built
    here), stepped the same way, and the ratio of each FMU's cost to its empty twin;
-4. start-up: the time of ``python build.py``, and load-to-first-step with a cold FMU cache (numba compiles)
-   and with a warm one;
-5. the monolithic reference (crane_scenarios.monolithic: the same model modules in one scipy Radau
+4. start-up: the time of ``python build.py``; the warm start, a whole ``python -m master simulate
+   build/crane.ssp --stop-time 0.001`` process with the FMU cache warm (median of ``--start-repeats`` after
+   one unmeasured run; target <= 0.8 s); the cold start, the same process with an empty FMU cache, so numba
+   compiles every kernel as on a machine that never ran this FMU build (median of ``--cold-repeats``;
+   target <= 15 s);
+5. a sweep's cost per run: each run of ``python -m master sweep`` is a fresh process; a few short runs of
+   the example sweep, each started as a sweep's worker starts it (:func:`master.sweep.execute_run`), and
+   the process's wall time minus its stepping;
+6. the monolithic reference (crane_scenarios.monolithic: the same model modules in one scipy Radau
    integration) on the same ``benchmark`` scenario, in a subprocess, and the ratio of its wall time to 1's;
-6. the peak resident memory of a run of ``--memory-run`` seconds recording every output.
+7. the peak resident memory of a run of ``--memory-run`` seconds recording every output.
 
-benchmarks/cosimulation_error.py compares the two runs' results by communication step and coupling.
+benchmarks/cosimulation_error.py compares the two runs' results by communication step and coupling;
+benchmarks/start_profile.py says where a cold and a warm start go.
 """
 
 from __future__ import annotations
@@ -27,6 +37,7 @@ import argparse
 import json
 import os
 import platform
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -45,6 +56,19 @@ from master.system import System  # noqa: E402
 from master.system_structure import load_system_structure  # noqa: E402
 
 STEP = 1e-3
+TARGETS = {
+    "benchmark_process_realtime_factor": (">=", 8.0),
+    "start_warm_s": ("<=", 0.8),
+    "start_cold_s": ("<=", 15.0),
+}
+"""The targets of the figures that have one (printed beside them, never asserted)."""
+SWEEP_OVERHEAD_RUNS = {
+    "hydraulics.pump_leakage_multiplier": [1.0, 1.25],
+    "controller.position_controller": [0, 3],
+}
+"""The grid of the sweep whose runs measure a fresh process's cost (4 runs of the leakage example's)."""
+SWEEP_OVERHEAD_STOP_TIME = 2.0
+"""[s] simulated by each of those runs."""
 EMPTY_TEMPLATE = '''
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
 
@@ -174,28 +198,84 @@ def empty_twin(system_file: Path, folder: Path) -> Path:
     return write_ssp(folder / "empty-twin.ssp", ssd, resources)
 
 
-def startup() -> dict[str, float]:
-    """Seconds from the start of the process to the first step, with a cold and then a warm FMU cache."""
-    times = {}
-    with tempfile.TemporaryDirectory(prefix="crane-cold-cache-") as cache:
-        for label in ("cold", "warm"):
-            with tempfile.TemporaryDirectory() as out:
-                started = time.perf_counter()
-                python(
-                    "-m",
-                    "master",
-                    "run",
-                    "benchmark",
-                    "--stop-time",
-                    "0.001",
-                    "--out",
-                    out,
-                    environment={"CRANE_COSIM_CACHE": cache},
-                )
-                process_time = time.perf_counter() - started
-                summary = json.loads((Path(out) / "summary.json").read_text())
-            times[f"start_{label}_s"] = process_time - summary["wall_time_s"]
+def timed_process(*arguments: str, environment: dict | None = None) -> float:
+    """Wall time [s] of ``python ARGUMENTS`` from its start to its end."""
+    started = time.perf_counter()
+    python(*arguments, environment=environment)
+    return time.perf_counter() - started
+
+
+def one_step_simulate(out: str) -> tuple[str, ...]:
+    return ("-m", "master", "simulate", "build/crane.ssp", "--stop-time", "0.001", "--out", out)
+
+
+def startup(warm_repeats: int, cold_repeats: int) -> dict[str, object]:
+    """Whole-process wall times of a 1-step ``simulate``: with a warm FMU cache, and with an empty one.
+
+    The warm runs use this user's FMU cache, warmed by one unmeasured run first; each cold run gets a new,
+    empty cache folder (``CRANE_COSIM_CACHE``), so it unpacks the FMUs and numba compiles every kernel.
+    """
+    times: dict[str, object] = {}
+    with tempfile.TemporaryDirectory() as out:
+        timed_process(*one_step_simulate(out))  # unpack and compile into the cache, once
+        warm = [timed_process(*one_step_simulate(out)) for _ in range(max(1, warm_repeats))]
+        cold = []
+        for _ in range(max(1, cold_repeats)):
+            with tempfile.TemporaryDirectory(prefix="crane-cold-cache-") as cache:
+                cold.append(timed_process(*one_step_simulate(out), environment={"CRANE_COSIM_CACHE": cache}))
+    times["start_warm_s"] = statistics.median(warm)
+    times["start_warm_all_runs_s"] = warm
+    times["start_cold_s"] = statistics.median(cold)
+    times["start_cold_all_runs_s"] = cold
     return times
+
+
+def sweep_run_overhead() -> dict[str, object]:
+    """Seconds a sweep's run spends outside its steps: its fresh process's wall time minus its stepping.
+
+    A few short runs of the example sweep scenarios/sweeps/leakage.toml (``SWEEP_OVERHEAD_RUNS``,
+    ``SWEEP_OVERHEAD_STOP_TIME`` s each), each run by :func:`master.sweep.execute_run`, the task a Dask
+    worker of ``python -m master sweep`` runs (one after another here, so no run shares the cores with
+    another run of the sweep; the FMU cache is warm).
+    """
+    from crane_scenarios.sweep import SWEEP_FOLDER, load_sweep
+    from master.sweep import execute_run
+
+    overheads, stepping = [], []
+    with tempfile.TemporaryDirectory(prefix="crane-sweep-overhead-") as folder:
+        example = load_sweep(SWEEP_FOLDER / "leakage.toml")
+        lines = [
+            'description = "benchmark: per-run overhead"',
+            f'scenario = "{example.scenario.name}"',
+            f"stop_time = {SWEEP_OVERHEAD_STOP_TIME!r}",
+            "[grid]",
+            *(f'"{name}" = {values!r}' for name, values in SWEEP_OVERHEAD_RUNS.items()),
+        ]
+        sweep_file = Path(folder) / "overhead.toml"
+        sweep_file.write_text("\n".join(lines) + "\n", encoding="utf-8")
+        sweep = load_sweep(sweep_file)
+        runs_folder = Path(folder) / "runs"
+        for run in sweep.runs:
+            outcome = execute_run(run, str(runs_folder))
+            if outcome is None or outcome.exit_code != 0 or outcome.summary is None:
+                raise SystemExit(f"the sweep run {run.run_id} failed: {outcome}")
+            stepping.append(outcome.summary["wall_time_s"])
+            overheads.append(outcome.process_wall_time_s - outcome.summary["wall_time_s"])
+    return {
+        "scenario": sweep.scenario.name,
+        "runs": len(overheads),
+        "stop_time_s": SWEEP_OVERHEAD_STOP_TIME,
+        "overhead_s_median": statistics.median(overheads),
+        "overhead_s_all_runs": overheads,
+        "stepping_s_all_runs": stepping,
+    }
+
+
+def against_target(key: str, value: float) -> str:
+    """``(target >= 8: met)`` for a figure with a target."""
+    relation, target = TARGETS[key]
+    met = value >= target if relation == ">=" else value <= target
+    return f"(target {relation} {target:g}: {'met' if met else 'MISSED'})"
 
 
 def peak_memory(seconds: float) -> float:
@@ -222,8 +302,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--repeats", type=int, default=3, help="runs of the benchmark scenario; the fastest is reported"
     )
+    parser.add_argument(
+        "--start-repeats", type=int, default=5, help="warm start runs; the median is reported (default 5)"
+    )
+    parser.add_argument(
+        "--cold-repeats", type=int, default=2, help="cold start runs; the median is reported (default 2)"
+    )
     parser.add_argument("--memory-run", type=float, default=120.0, help="simulated seconds of the memory run")
     parser.add_argument("--skip-startup", action="store_true", help="skip the build and start-up timings")
+    parser.add_argument("--skip-sweep", action="store_true", help="skip the sweep's per-run overhead")
     parser.add_argument("--skip-monolithic", action="store_true", help="skip the monolithic reference run")
     arguments = parser.parse_args(argv)
     results: dict[str, object] = {
@@ -232,13 +319,15 @@ def main(argv: list[str] | None = None) -> int:
             "python": platform.python_version(),
             "cpus": os.cpu_count(),
             "load_average_at_start": os.getloadavg(),
+            # set, Python compiles every module of the project and of the FMUs again in each process
+            "PYTHONDONTWRITEBYTECODE": os.environ.get("PYTHONDONTWRITEBYTECODE"),
         },
     }
     if not arguments.skip_startup:
         started = time.perf_counter()
         python("build.py")
         results["build_s"] = time.perf_counter() - started
-        results.update(startup())
+        results.update(startup(arguments.start_repeats, arguments.cold_repeats))
     system = ROOT / "build" / "crane.ssp"
     parameters = benchmark_parameters()
     twin_folder = tempfile.TemporaryDirectory()
@@ -246,8 +335,15 @@ def main(argv: list[str] | None = None) -> int:
     summaries = []
     for _ in range(max(1, arguments.repeats)):
         with tempfile.TemporaryDirectory() as out:
-            python("-m", "master", "run", "benchmark", "--out", out, "--no-progress")
+            process_wall = timed_process("-m", "master", "run", "benchmark", "--out", out, "--no-progress")
             summaries.append(json.loads((Path(out) / "summary.json").read_text()))
+            summaries[-1]["process_wall_time_s"] = process_wall
+    by_process = sorted(summaries, key=lambda summary: summary["process_wall_time_s"])
+    end_to_end = [s["end_time_s"] / s["process_wall_time_s"] for s in by_process]
+    results["benchmark_process_realtime_factor"] = end_to_end[0]
+    results["benchmark_process_wall_s"] = by_process[0]["process_wall_time_s"]
+    results["benchmark_process_realtime_factor_median"] = statistics.median(end_to_end)
+    results["benchmark_process_realtime_factor_all_runs"] = end_to_end
     summaries.sort(key=lambda summary: summary["wall_time_s"])
     summary = summaries[0]
     results["benchmark_realtime_factor"] = summary["realtime_factor"]
@@ -255,6 +351,8 @@ def main(argv: list[str] | None = None) -> int:
     results["benchmark_wall_s"] = summary["wall_time_s"]
     results["benchmark_realtime_factor_median"] = summaries[len(summaries) // 2]["realtime_factor"]
     results["benchmark_realtime_factor_all_runs"] = [s["realtime_factor"] for s in summaries]
+    if not arguments.skip_sweep:
+        results["sweep_run_overhead"] = sweep_run_overhead()
     if not arguments.skip_monolithic:
         results["monolithic"] = monolithic_run()
     results["crane_us_per_step"] = timed_loop(system, parameters, arguments.steps)
@@ -266,8 +364,15 @@ def main(argv: list[str] | None = None) -> int:
     crane, empty = results["crane_us_per_step"], results["empty_twin_us_per_step"]
     factor, per_step = results["benchmark_realtime_factor"], results["benchmark_us_per_step"]
     runs = results["benchmark_realtime_factor_all_runs"]
+    end_to_end = results["benchmark_process_realtime_factor"]
     print(
-        f"benchmark scenario (python -m master run): real-time factor {factor:.2f}, {per_step:.1f} us a step "
+        f"benchmark scenario (python -m master run), end to end: real-time factor {end_to_end:.2f}, "
+        f"{results['benchmark_process_wall_s']:.2f} s for 27 s (fastest of {len(runs)} runs; median "
+        f"{results['benchmark_process_realtime_factor_median']:.2f}) "
+        f"{against_target('benchmark_process_realtime_factor', end_to_end)}"
+    )
+    print(
+        f"  while stepping: real-time factor {factor:.2f}, {per_step:.1f} us a step "
         f"(fastest of {len(runs)} runs; median {results['benchmark_realtime_factor_median']:.2f})"
     )
     print(f"{'us per 1 ms step':<28}{'crane FMU':>12}{'empty twin':>12}{'ratio':>8}")
@@ -278,9 +383,21 @@ def main(argv: list[str] | None = None) -> int:
         f"{'whole step':<28}{crane['step']:>12.1f}{empty['step']:>12.1f}{crane['step'] / empty['step']:>8.2f}"
     )
     if "build_s" in results:
+        warm, cold = results["start_warm_s"], results["start_cold_s"]
+        print(f"build {results['build_s']:.1f} s")
         print(
-            f"build {results['build_s']:.1f} s; load to first step: cold {results['start_cold_s']:.1f} s, "
-            f"warm {results['start_warm_s']:.1f} s"
+            f"warm start, a 1-step simulate as a whole process: {warm:.2f} s, median of "
+            f"{len(results['start_warm_all_runs_s'])} {against_target('start_warm_s', warm)}"
+        )
+        print(
+            f"cold start, the same with an empty FMU cache: {cold:.1f} s, median of "
+            f"{len(results['start_cold_all_runs_s'])} {against_target('start_cold_s', cold)}"
+        )
+    if "sweep_run_overhead" in results:
+        sweep = results["sweep_run_overhead"]
+        print(
+            f"a sweep's fresh process per run: {sweep['overhead_s_median']:.2f} s besides its steps, "
+            f"median of {sweep['runs']} runs of {sweep['stop_time_s']:g} s of {sweep['scenario']}"
         )
     if "monolithic" in results:
         reference = results["monolithic"]
