@@ -1,6 +1,6 @@
-"""Where a start goes: the imports of a warm start, and numba's compiles of a cold one.
+"""Where a start goes (the imports of a warm start, numba's compiles of a cold one) and a whole run.
 
-    python benchmarks/start_profile.py [--system build/crane.ssp] [--top 15]
+    python benchmarks/start_profile.py [--system build/crane.ssp] [--top 15] [--repeats 3] [--plot]
 
 Warm: ``python -X importtime -m master simulate SYSTEM --stop-time 0.001`` with the FMU cache warm (after
 one unmeasured run); it prints the whole process's wall time and the cumulative import time of the
@@ -10,7 +10,13 @@ Cold: in a fresh process with an empty FMU cache (``CRANE_COSIM_CACHE``), the sy
 and stepped once by the master's own classes while numba's compile events are recorded; it prints the
 process's phases, each FMU's compile time and the functions that cost most. A function's own time is its
 compile minus the compiles of the functions it calls that were compiled inside it (numba compiles a callee
-when it types its caller). Nothing is asserted; the numbers depend on the machine and its load.
+when it types its caller).
+
+End to end: ``python -m master run benchmark`` (with ``--plot`` if given) in a child process whose master
+functions are wrapped by timers, ``--repeats`` times: the process's wall time split into the phases
+besides the stepping (the interpreter and imports, loading the FMUs, their initialisation, writing
+results.csv, the figures of merit, the figures) and the stepping itself; the median of each is printed.
+Nothing is asserted; the numbers depend on the machine and its load.
 """
 
 from __future__ import annotations
@@ -18,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -25,6 +32,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from crane_scenarios.scenario import load_scenario  # noqa: E402
 
 WATCHED_IMPORTS = (
     "numpy",
@@ -100,6 +110,66 @@ os._exit(0)
 """
 
 
+PHASES_PROGRAM = r"""
+import json, sys, time
+started = time.perf_counter()
+import crane_scenarios.figures
+import crane_scenarios.runner
+import master.algorithm
+import master.observer
+import master.plotting
+import master.system
+phases = {}
+
+
+def timed(owner, name, phase):
+    original = getattr(owner, name, None)
+    if original is None:  # not in this version of the master: the phase stays in "the rest"
+        return
+
+    def timer(*arguments, **keywords):
+        begun = time.perf_counter()
+        try:
+            return original(*arguments, **keywords)
+        finally:
+            phases[phase] = phases.get(phase, 0.0) + time.perf_counter() - begun
+
+    setattr(owner, name, timer)
+
+
+timed(master.system.System, "__init__", "loading the FMUs")
+timed(master.algorithm.FixedStepAlgorithm, "initialize", "initialisation")
+timed(master.algorithm.FixedStepAlgorithm, "run", "stepping")
+timed(master.observer.Recorder, "write_csv", "writing results.csv")
+timed(crane_scenarios.runner, "crane_metrics", "figures of merit")
+timed(crane_scenarios.runner, "evaluate_run", "figures of merit")
+timed(crane_scenarios.figures, "scenario_figures", "figures (--plot)")
+timed(master.plotting, "plot_results", "figures (--plot)")
+from master.cli import build_parser_and_handlers
+parser, handlers = build_parser_and_handlers()
+arguments = parser.parse_args(sys.argv[1:])
+phases["imports"] = time.perf_counter() - started
+import contextlib, io, os
+with contextlib.redirect_stdout(io.StringIO()):
+    code = handlers[arguments.command](arguments)
+phases["in the process"] = time.perf_counter() - started
+print(json.dumps({"exit_code": code, "phases_s": phases}))
+sys.stdout.flush()
+os._exit(0)
+"""
+PHASE_ORDER = (
+    "interpreter start",
+    "imports",
+    "loading the FMUs",
+    "initialisation",
+    "stepping",
+    "writing results.csv",
+    "figures of merit",
+    "figures (--plot)",
+    "the rest",
+)
+
+
 def environment(**changes: str) -> dict[str, str]:
     return {**os.environ, **changes}
 
@@ -147,27 +217,32 @@ def cold_profile(system: Path) -> dict[str, object]:
     return profile
 
 
+def end_to_end_phases(plot: bool) -> dict[str, float]:
+    """Seconds of each phase of one ``python -m master run benchmark`` process (see the module docstring)."""
+    with tempfile.TemporaryDirectory() as out:
+        command = [sys.executable, "-c", PHASES_PROGRAM, "run", "benchmark", "--out", out, "--no-progress"]
+        started = time.perf_counter()
+        done = subprocess.run(
+            [*command, *(["--plot"] if plot else [])], cwd=ROOT, capture_output=True, text=True, check=True
+        )
+        wall = time.perf_counter() - started
+    phases = json.loads(done.stdout.strip().splitlines()[-1])["phases_s"]
+    in_process = phases.pop("in the process")
+    phases["interpreter start"] = wall - in_process
+    phases["the rest"] = in_process - sum(
+        value for name, value in phases.items() if name != "interpreter start"
+    )
+    phases["whole process"] = wall
+    return phases
+
+
 def fmu_of(function: str) -> str:
     """The FMU package a compiled function belongs to (``crane_hydraulics``), from its module name."""
     return function.split(".")[0]
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--system", type=Path, default=ROOT / "build" / "crane.ssp", help="the system file")
-    parser.add_argument("--top", type=int, default=15, help="functions listed by own compile time")
-    arguments = parser.parse_args(argv)
-    print(
-        f"load average {os.getloadavg()}; PYTHONDONTWRITEBYTECODE={os.environ.get('PYTHONDONTWRITEBYTECODE')}"
-    )
-
-    warm = warm_profile(arguments.system)
-    print(f"warm start (1-step simulate, whole process, under -X importtime): {warm['wall_s']:.2f} s")
-    for name in WATCHED_IMPORTS:
-        seconds = warm["imports_s"].get(name)
-        print(f"  import {name:<24}" + (f"{seconds:6.3f} s" if seconds is not None else "  not imported"))
-
-    cold = cold_profile(arguments.system)
+def print_cold_profile(cold: dict[str, object], top: int) -> None:
+    """The cold start's phases, each FMU's compile time and the ``top`` functions by own compile time."""
     compiles = cold["compiles"]
     compiled = sum(entry["own_s"] for entry in compiles)
     print(
@@ -181,12 +256,48 @@ def main(argv: list[str] | None = None) -> int:
         by_fmu.setdefault(fmu_of(entry["function"]), []).append(entry["own_s"])
     for package, seconds in sorted(by_fmu.items(), key=lambda item: -sum(item[1])):
         print(f"  {package:<24}{sum(seconds):6.1f} s in {len(seconds)} compiles")
-    print(f"  the {arguments.top} largest own compile times:")
-    for entry in sorted(compiles, key=lambda entry: -entry["own_s"])[: arguments.top]:
+    print(f"  the {top} largest own compile times:")
+    for entry in sorted(compiles, key=lambda entry: -entry["own_s"])[:top]:
         print(
             f"    {entry['own_s']:6.2f} s own, {entry['total_s']:6.2f} s with callees  {entry['function']}"
             f"({entry['signature'][:60]})"
         )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--system", type=Path, default=ROOT / "build" / "crane.ssp", help="the system file")
+    parser.add_argument("--top", type=int, default=15, help="functions listed by own compile time")
+    parser.add_argument("--repeats", type=int, default=3, help="end-to-end runs; the medians are printed")
+    parser.add_argument("--plot", action="store_true", help="end-to-end runs with --plot")
+    parser.add_argument("--skip-cold", action="store_true", help="skip the cold start (15-30 s)")
+    arguments = parser.parse_args(argv)
+    print(
+        f"load average {os.getloadavg()}; PYTHONDONTWRITEBYTECODE={os.environ.get('PYTHONDONTWRITEBYTECODE')}"
+    )
+
+    warm = warm_profile(arguments.system)
+    print(f"warm start (1-step simulate, whole process, under -X importtime): {warm['wall_s']:.2f} s")
+    for name in WATCHED_IMPORTS:
+        seconds = warm["imports_s"].get(name)
+        print(f"  import {name:<24}" + (f"{seconds:6.3f} s" if seconds is not None else "  not imported"))
+
+    if not arguments.skip_cold:
+        print_cold_profile(cold_profile(arguments.system), arguments.top)
+
+    runs = [end_to_end_phases(arguments.plot) for _ in range(max(1, arguments.repeats))]
+    whole = statistics.median(run["whole process"] for run in runs)
+    stepping = statistics.median(run["stepping"] for run in runs)
+    simulated = load_scenario("benchmark").stop_time
+    print(
+        f"end to end, python -m master run benchmark{' --plot' if arguments.plot else ''}: {whole:.2f} s "
+        f"(real-time factor {simulated / whole:.2f}; {simulated / stepping:.2f} while stepping), medians "
+        f"of {len(runs)}:"
+    )
+    for phase in PHASE_ORDER:
+        values = [run[phase] for run in runs if phase in run]
+        if values:
+            print(f"  {phase:<24}{statistics.median(values):6.2f} s")
     return 0
 
 
