@@ -4,6 +4,9 @@ crane_controller.discretisation computes the coefficients without importing scip
 controller FMU would otherwise import at every start); the difference equations must stay those scipy gives.
 Every filter the controller builds is checked, Tustin and zero-order hold at T = 1 ms, and first-order
 sections drawn over the FMU parameters' ranges. Tolerance: none, the four coefficients are compared with ==.
+(The zero-order hold calls scipy.linalg.expm as cont2discrete does; the Tustin coefficients repeat
+cont2discrete's operations, whose 1 x 1 linear solves are one division each with the LAPACK that scipy's
+wheels bundle: with another LAPACK scipy's last bit could differ, and these tests would say so.)
 """
 
 import warnings
