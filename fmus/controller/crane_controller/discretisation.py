@@ -99,18 +99,18 @@ def discretise_first_order(
     denominator = np.atleast_1d(np.asarray(denominator, dtype=float))
     if len(denominator) != 2 or len(numerator) > 2 or denominator[0] == 0.0:
         raise ValueError("discretise_first_order needs a proper transfer function of first order")
-    state, input_gain, output_gain, feedthrough = _canonical_form(
+    state_matrix, input_matrix, output_matrix, feedthrough = _canonical_form(
         [float(value) for value in numerator], float(denominator[0]), float(denominator[1])
     )
     if method == "tustin":
-        return _bilinear(state, input_gain, output_gain, feedthrough, float(sample_time))
-    return _zero_order_hold(state, input_gain, output_gain, feedthrough, float(sample_time))
+        return _bilinear(state_matrix, input_matrix, output_matrix, feedthrough, float(sample_time))
+    return _zero_order_hold(state_matrix, input_matrix, output_matrix, feedthrough, float(sample_time))
 
 
 def _canonical_form(
     numerator: list[float], leading: float, constant: float
 ) -> tuple[float, float, float, float]:
-    """(a_c, b_c, c_c, d_c) of (b0 s + b1)/(leading s + constant), or of b1/(leading s + constant).
+    """The continuous (A, B, C, D) = (a_c, b_c, c_c, d_c) of (b0 s + b1)/(leading s + constant) or b1/(...).
 
     The operations of scipy.signal.tf2ss after its normalisation by the leading coefficient, one state.
     (tf2ss also drops a leading numerator coefficient of at most 1e-14 after normalisation, warning that the
@@ -124,7 +124,7 @@ def _canonical_form(
 
 
 def _bilinear(
-    state: float, input_gain: float, output_gain: float, feedthrough: float, sample_time: float
+    state_matrix: float, input_matrix: float, output_matrix: float, feedthrough: float, sample_time: float
 ) -> FirstOrderSection:
     """Tustin: scipy.signal.cont2discrete's "gbt" with alpha = 1/2, its operations for one state.
 
@@ -132,21 +132,21 @@ def _bilinear(
     computes for a 1 x 1 system), and cont2discrete itself would import scipy.signal.
     """
     half = 0.5 * sample_time
-    denominator = 1.0 - half * state  # I - alpha T A
-    a = (1.0 + half * state) / denominator  # (I - alpha T A)^-1 (I + (1 - alpha) T A)
-    b = sample_time * input_gain / denominator  # (I - alpha T A)^-1 T B
-    c = output_gain / denominator  # C (I - alpha T A)^-1
-    return FirstOrderSection(a, b, c, feedthrough + 0.5 * (output_gain * b))  # D + alpha C B_d
+    denominator = 1.0 - half * state_matrix  # I - alpha T A
+    a = (1.0 + half * state_matrix) / denominator  # (I - alpha T A)^-1 (I + (1 - alpha) T A)
+    b = sample_time * input_matrix / denominator  # (I - alpha T A)^-1 T B
+    c = output_matrix / denominator  # C (I - alpha T A)^-1
+    return FirstOrderSection(a, b, c, feedthrough + 0.5 * (output_matrix * b))  # D + alpha C B_d
 
 
 def _zero_order_hold(
-    state: float, input_gain: float, output_gain: float, feedthrough: float, sample_time: float
+    state_matrix: float, input_matrix: float, output_matrix: float, feedthrough: float, sample_time: float
 ) -> FirstOrderSection:
     """The zero-order-hold equivalent: expm([[A, B], [0, 0]] T) = [[A_d, B_d], [0, 1]], as cont2discrete."""
     from scipy.linalg import expm  # only for this method: the default (Tustin) needs no scipy at load
 
-    exponential = expm(sample_time * np.array([[state, input_gain], [0.0, 0.0]]))
-    return FirstOrderSection(exponential[0, 0], exponential[0, 1], output_gain, feedthrough)
+    exponential = expm(sample_time * np.array([[state_matrix, input_matrix], [0.0, 0.0]]))
+    return FirstOrderSection(exponential[0, 0], exponential[0, 1], output_matrix, feedthrough)
 
 
 def discrete_frequency_response(section: FirstOrderSection, frequencies: np.ndarray, sample_time: float):
