@@ -397,7 +397,8 @@ def main(argv: list[str] | None = None) -> int:
         sweep = results["sweep_run_overhead"]
         print(
             f"a sweep's fresh process per run: {sweep['overhead_s_median']:.2f} s besides its steps, "
-            f"median of {sweep['runs']} runs of {sweep['stop_time_s']:g} s of {sweep['scenario']}"
+            f"median of {sweep['runs']} runs of {sweep['stop_time_s']:g} s of {sweep['scenario']} "
+            "(no target; docs/sweep.md reports it)"
         )
     if "monolithic" in results:
         reference = results["monolithic"]
