@@ -177,13 +177,13 @@ class FixedStepAlgorithm:
                     self._recorded_scatters.append((buffer.view, indices, columns))
 
     def record(self, recorder: Recorder, time: float) -> None:
-        row = recorder.data[recorder.rows]
+        row = recorder.next_row()
         row[0] = time
         for values, columns in self._recorded_slices:
             row[columns] = values
         for view, indices, columns in self._recorded_scatters:
             row[columns] = view[indices]
-        recorder.rows += 1
+        recorder.commit()
 
     def run(
         self,

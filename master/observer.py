@@ -1,16 +1,26 @@
-"""Recording results and writing them so that no half file is ever left behind.
+"""Recording results: in memory, or streamed to ``results.csv`` while the run goes on.
 
-The recorder keeps one preallocated row per communication point in memory (a 120 s run at 1 ms with 30
-columns is 29 MB) and writes the FMI cross-check CSV at the end of the run, also when the run failed or was
-interrupted: it then writes the rows that were completed. Files are written to a temporary name in the same
-folder and renamed, which is atomic on POSIX file systems.
+A run without an output folder keeps one preallocated row per communication point in memory (a 120 s run
+at 1 ms with 30 columns is 29 MB). A run with an output folder keeps one block of rows only and hands each
+full block, and at least every :data:`FLUSH_INTERVAL_S` of wall time the rows so far, to a writer process
+(:mod:`master.results_writer`) that formats and appends them to ``results.csv``: the memory stays the same
+whatever the run's length, the stepping loop pays about 0.1 us a row, and a run killed by SIGKILL leaves the
+rows up to the last half second. :func:`read_results` reads such a file back, also one whose last line a kill
+cut short. ``summary.json`` and the other files are written to a temporary name in the same folder and
+renamed, which is atomic on POSIX file systems.
 """
 
 from __future__ import annotations
 
+import collections
+import fcntl
 import json
 import os
 import secrets
+import select
+import subprocess
+import sys
+import time
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,7 +28,14 @@ from typing import Any
 
 import numpy as np
 
-CSV_CHUNK_ROWS = 5000
+from master import results_writer
+from master.errors import MasterError
+
+FLUSH_INTERVAL_S = 0.5  # [s] of wall time: the longest a recorded row waits before it is handed over
+BLOCK_BYTES = 1 << 18  # a block of rows handed over at once: 256 KiB, well inside a 1 MiB pipe
+_CLOCK_CHECK_ROWS = 16  # the wall clock is read every this many rows
+_PIPE_SIZE = 1 << 20  # asked for the pipe to the writer (Linux allows up to 1 MiB to any user)
+BACKLOG_BYTES = 1 << 22  # handed over but not yet taken by the writer: beyond 4 MiB a send waits for it
 
 
 @dataclass(frozen=True)
@@ -34,39 +51,228 @@ class Column:
         return f"{self.component}.{self.variable}"
 
 
-class Recorder:
-    """Rows of recorded values, time first, filled in place by the stepping loop."""
+class ResultsWriteError(Exception):
+    """The writer process could not write the results (a full disk, say); the message says why."""
 
-    def __init__(self, columns: list[Column], steps: int) -> None:
+
+class ResultStream:
+    """The master's end of the pipe to a writer process (:mod:`master.results_writer`).
+
+    ``start`` is ``None`` to write ``results`` afresh (its header first), or the number of bytes of an
+    existing file to keep and append after (a resumed run). A second run writing into the same file is
+    refused (the writer holds a lock on it) with a :class:`MasterError` naming the file.
+    """
+
+    def __init__(
+        self, results: Path, summary: Path, columns: list[Column], start: int | None = None
+    ) -> None:
+        self.results = Path(results)
+        self.width = len(columns) + 1
+        integer_columns = [i + 1 for i, c in enumerate(columns) if c.type_name != "Real"]
+        self.process = subprocess.Popen(
+            [
+                sys.executable,
+                "-I",
+                "-S",
+                results_writer.__file__,
+                str(self.results),
+                str(summary),
+                str(self.width),
+                json.dumps(integer_columns),
+                "new" if start is None else str(start),
+            ],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            bufsize=0,
+        )
+        self._pipe = self.process.stdin.fileno()
+        try:
+            fcntl.fcntl(self._pipe, fcntl.F_SETPIPE_SZ, _PIPE_SIZE)
+        except (OSError, AttributeError):  # a smaller pipe only fills the backlog sooner
+            pass
+        self._backlog: collections.deque[memoryview] = collections.deque()
+        self._backlog_bytes = 0
+        answer = self.process.stdout.readline().decode("utf-8", "replace").strip()
+        if answer != "ready":
+            self.process.stdin.close()
+            self.process.wait()
+            raise MasterError(answer or "the results writer did not start", file=str(self.results))
+        os.set_blocking(self._pipe, False)
+        if start is None:
+            self._send_raw(csv_header(c.label for c in columns).encode("utf-8"), results_writer.TEXT)
+
+    def _send_raw(self, payload: bytes, kind: bytes = results_writer.ROWS) -> None:
+        message = results_writer.MESSAGE_HEADER.pack(kind, len(payload)) + payload
+        self._backlog.append(memoryview(message))
+        self._backlog_bytes += len(message)
+        self._move_on(wait_below=BACKLOG_BYTES)
+
+    def pending(self) -> bool:
+        """Whether bytes handed over wait in the backlog."""
+        return self._backlog_bytes > 0
+
+    def pump(self) -> None:
+        """Move on as much of the backlog as the pipe takes now, without waiting."""
+        if self._backlog:
+            self._move_on(wait_below=None)
+
+    def _move_on(self, wait_below: int | None) -> None:
+        """Write the backlog into the pipe as far as it goes; wait for the writer while the backlog holds
+        more than ``wait_below`` bytes (``None``: never wait)."""
+        while self._backlog:
+            view = self._backlog[0]
+            try:
+                written = os.write(self._pipe, view)
+            except BlockingIOError:
+                if wait_below is None or self._backlog_bytes <= wait_below:
+                    return
+                select.select([], [self._pipe], [])
+                continue
+            except OSError as error:  # BrokenPipeError: the writer ended
+                message = self._writer_error() or f"the results writer ended ({error})"
+                raise ResultsWriteError(message) from None
+            self._backlog_bytes -= written
+            if written == len(view):
+                self._backlog.popleft()
+            else:
+                self._backlog[0] = view[written:]
+
+    def send_rows(self, rows: np.ndarray) -> None:
+        """Hand over whole rows (float64, ``width`` columns) to be appended."""
+        self._send_raw(np.ascontiguousarray(rows, dtype=np.float64).tobytes())
+
+    def send_summary(self, summary: dict[str, Any]) -> None:
+        """Have ``summary.json`` replaced (atomically) once the rows handed over before are written."""
+        self._send_raw(_json_text(summary).encode("utf-8"), results_writer.SUMMARY)
+
+    def send_checkpoint(self, path: Path, content: dict[str, Any]) -> None:
+        """Have ``content`` written to ``path`` (atomically) once the rows handed over before are on disk,
+        with ``results_bytes``: the size of results.csv up to them."""
+        payload = json.dumps({**content, "file": str(path)}, allow_nan=False)
+        self._send_raw(payload.encode("utf-8"), results_writer.CHECKPOINT)
+
+    def close(self) -> None:
+        """Let the writer write what it was given and end; raise :class:`ResultsWriteError` if it failed."""
+        try:
+            self._move_on(wait_below=0)
+        finally:
+            self._close_pipe()
+        if self.process.returncode != 0:
+            raise ResultsWriteError(
+                self._writer_error() or f"the results writer ended with {self.process.returncode}"
+            )
+
+    def _close_pipe(self) -> None:
+        try:
+            self.process.stdin.close()
+        except OSError:
+            pass
+        self.process.wait()
+
+    def _writer_error(self) -> str:
+        if self.process.poll() is None:
+            return ""
+        return (self.process.stderr.read() or b"").decode("utf-8", "replace").strip()
+
+
+class Recorder:
+    """Rows of recorded values, time first, filled in place by the stepping loop.
+
+    Without a ``stream``, ``capacity`` rows are allocated and kept (:meth:`values`). With one, the rows go
+    through a block of :data:`BLOCK_BYTES`: a full block, and the rows so far at least every
+    :data:`FLUSH_INTERVAL_S` of wall time, are handed to the stream; :attr:`recorded` counts every row.
+    """
+
+    def __init__(self, columns: list[Column], capacity: int, stream: ResultStream | None = None) -> None:
         self.columns = columns
-        self.data = np.zeros((steps + 1, len(columns) + 1))
-        self.rows = 0  # how many rows hold results
+        self.stream = stream
+        width = len(columns) + 1
+        if stream is not None:
+            capacity = max(1, min(capacity, BLOCK_BYTES // (8 * width)))
+        self.data = np.zeros((capacity, width))
+        self.rows = 0  # how many rows of data hold results not handed over yet
+        self.handed_over = 0  # rows handed to the stream
+        self._due = time.perf_counter() + FLUSH_INTERVAL_S
+
+    @property
+    def recorded(self) -> int:
+        """How many rows were recorded in all."""
+        return self.handed_over + self.rows
+
+    def next_row(self) -> np.ndarray:
+        """The row to fill; :meth:`commit` it when it is filled."""
+        return self.data[self.rows]
+
+    def commit(self) -> None:
+        self.rows += 1
+        stream = self.stream
+        if stream is not None:
+            if self.rows == len(self.data):
+                self.flush()
+            elif self.rows % _CLOCK_CHECK_ROWS == 0:
+                if time.perf_counter() >= self._due:
+                    self.flush()
+                elif stream.pending():
+                    stream.pump()
+
+    def flush(self) -> None:
+        """Hand the rows not handed over yet to the stream (nothing without one)."""
+        if self.stream is not None:
+            if self.rows:
+                self.stream.send_rows(self.data[: self.rows])
+                self.handed_over += self.rows
+                self.rows = 0
+            self._due = time.perf_counter() + FLUSH_INTERVAL_S
 
     def values(self) -> np.ndarray:
-        """The completed rows (a view)."""
+        """The rows kept in memory (a view): every row without a stream."""
         return self.data[: self.rows]
 
-    def write_csv(self, path: Path) -> None:
-        """Write the completed rows as an FMI cross-check CSV: quoted header, ``time`` first.
 
-        Reals are written with ``repr``, the shortest text that reads back as the same float64, so a result
-        file is an exact record of the run and two identical runs give identical files.
-        """
-        header = ",".join(f'"{name}"' for name in ["time", *(c.label for c in self.columns)])
-        integer_columns = [i + 1 for i, c in enumerate(self.columns) if c.type_name != "Real"]
-        values = self.values()
+@dataclass(frozen=True)
+class ResultsFile:
+    """What :func:`read_results` read: the column labels (``time`` first) and the rows."""
 
-        def chunks():  # a few thousand rows at a time: the text of a long run never sits in memory whole
-            yield header + "\n"
-            for start in range(0, len(values), CSV_CHUNK_ROWS):
-                lines = []
-                for row in values[start : start + CSV_CHUNK_ROWS].tolist():
-                    for index in integer_columns:
-                        row[index] = int(row[index])
-                    lines.append(",".join(map(repr, row)))
-                yield "\n".join(lines) + "\n"
+    labels: list[str]
+    values: np.ndarray
+    torn_line_ignored: bool
 
-        atomic_write_text(path, chunks())
+
+def read_results(path: str | Path) -> ResultsFile:
+    """Read a results.csv the master wrote, also while a run writes it or after it was killed.
+
+    A run killed while it wrote may leave its last line without its newline: that line is ignored
+    (``torn_line_ignored``), every line before it is whole. Integer and Boolean columns read as floats,
+    as the recorder holds them; Reals read back bit for bit.
+    """
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    complete, _, rest = text.rpartition("\n")
+    if not complete and not rest:
+        raise MasterError("the results file is empty", file=str(path))
+    if not complete:
+        raise MasterError("the results file has no complete header line", file=str(path))
+    header, _, body = complete.partition("\n")
+    labels = [name.strip('"') for name in header.split(",")]
+    if body:
+        values = np.loadtxt(body.splitlines(), delimiter=",", dtype=np.float64, ndmin=2)
+    else:
+        values = np.zeros((0, len(labels)))
+    if values.shape[1] != len(labels):
+        raise MasterError(
+            f"the rows have {values.shape[1]} values, the header {len(labels)} names", file=str(path)
+        )
+    return ResultsFile(labels, values, torn_line_ignored=bool(rest))
+
+
+def csv_header(labels: Iterable[str]) -> str:
+    """The header line of an FMI cross-check CSV: every name quoted, ``time`` first."""
+    return results_writer.csv_header(labels)
+
+
+def _json_text(content: dict[str, Any]) -> str:
+    return json.dumps(content, indent=2, allow_nan=False) + "\n"
 
 
 def atomic_write_text(path: Path, text: str | Iterable[str]) -> None:
@@ -103,4 +309,4 @@ def _create_temporary(path: Path) -> tuple[int, str]:
 
 def write_json(path: Path, content: dict[str, Any]) -> None:
     """Write a JSON file atomically, keys in the order given, floats exactly."""
-    atomic_write_text(path, json.dumps(content, indent=2, allow_nan=False) + "\n")
+    atomic_write_text(path, _json_text(content))

@@ -4,9 +4,12 @@
 >>> result = simulate("build/crane.ssp", stop_time=10.0, out_dir="out")   # doctest: +SKIP
 >>> result.status, result.summary["realtime_factor"]                       # doctest: +SKIP
 
-The run writes ``results.csv`` and ``summary.json`` into ``out_dir`` whatever happens: a failed step or an
-interrupt (Ctrl-C, or SIGTERM where the CLI turns it into an interrupt) still writes the rows computed so far
-and a summary saying where and why the run ended. Every FMU instance is freed before ``simulate`` returns.
+With ``out_dir``, the run streams its rows to ``results.csv`` as it goes (:mod:`master.observer`) and writes
+``summary.json`` at its start (``status: running``), rewrites it every second and at its end: a failed step
+or an interrupt (Ctrl-C, or SIGTERM where the CLI turns it into an interrupt) ends with the rows computed so
+far and a summary saying where and why the run ended; a run killed outright leaves the rows up to about
+half a second before the kill and a summary that still says ``running``. Every FMU instance is freed before
+``simulate`` returns.
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from __future__ import annotations
 import math
 import os
 import platform
+import shutil
 import sys
 import time
 from collections.abc import Callable
@@ -26,25 +30,37 @@ import numpy as np
 from master.algorithm import FixedStepAlgorithm, StepFailure, check_options
 from master.errors import MasterError
 from master.interrupts import DeferredInterrupt
-from master.observer import Column, Recorder, write_json
+from master.observer import Column, Recorder, ResultStream, ResultsWriteError, read_results, write_json
 from master.system import System
 from master.system_structure import load_system_structure
 from master.timer import RealTimeTimer
 
 PROGRESS_UPDATE_STEPS = 250
+SUMMARY_INTERVAL_S = 1.0  # [s] of wall time between rewrites of a running run's summary.json
 
 
 @dataclass
 class SimulationResult:
-    """What a run produced. ``status`` is ``completed``, ``failed`` or ``interrupted``."""
+    """What a run produced. ``status`` is ``completed``, ``failed`` or ``interrupted``.
+
+    A run with an output folder streamed its rows to ``results.csv``: :attr:`values` reads them back from
+    there when first asked (bit for bit what was recorded). A run without one kept them in memory.
+    """
 
     status: str
     summary: dict[str, Any]
     columns: list[Column]
-    values: np.ndarray  # rows of [time, column values...]
     error: MasterError | None = None
     warnings: list[str] = field(default_factory=list)
     files: dict[str, Path] = field(default_factory=dict)
+    rows_in_memory: np.ndarray | None = None  # rows of [time, column values...], once in memory
+
+    @property
+    def values(self) -> np.ndarray:
+        """The completed rows: ``[time, column values...]`` each."""
+        if self.rows_in_memory is None:
+            self.rows_in_memory = read_results(self.files["results"]).values
+        return self.rows_in_memory
 
     def column(self, label: str) -> np.ndarray:
         """The values of ``component.variable`` (or ``time``) over the completed rows."""
@@ -105,17 +121,23 @@ def simulate(
     texts = {key: _as_text(value) for key, value in (parameters or {}).items()}
     overrides = {key: Path(value) for key, value in (fmu or {}).items()}
 
-    # Signals are taken between steps, never inside an FMU, and not while the results are written either:
-    # an interrupt in the middle of results.csv would lose it (it is written to a temporary name).
+    # Signals are taken between steps, never inside an FMU, and not while the last results are written.
     interrupts = DeferredInterrupt()
     interrupts.start()
     try:
         load_started = time.perf_counter()
         running = System(structure, overrides, texts, record, echo_log=echo_log)
+        stream = None
         try:
             algorithm = FixedStepAlgorithm(running, step_size, coupling, order)
-            recorder = _allocate_recorder(running.columns, steps, file)
+            if out is None:
+                recorder = _allocate_recorder(running.columns, steps, file)
             interrupts.check()  # a signal while the FMUs loaded
+            if out is not None:
+                _check_disk_space(out, running.columns, steps, file)
+                out.mkdir(parents=True, exist_ok=True)
+                stream = ResultStream(out / "results.csv", out / "summary.json", running.columns)
+                recorder = Recorder(running.columns, steps + 1, stream)
         except BaseException:
             running.free()
             raise
@@ -124,7 +146,49 @@ def simulate(
         timer = None
         bar = None
         loop_started = time.perf_counter()
+
+        def describe(status: str, loop_wall: float | None = None) -> dict[str, Any]:
+            """The summary of the run as it stands (``running``) or as it ended (after ``loop_wall``)."""
+            if loop_wall is None:
+                loop_wall = time.perf_counter() - loop_started
+            completed_steps = max(recorder.recorded - 1, 0)
+            simulated = completed_steps * step_size
+            summary: dict[str, Any] = {
+                "status": status,
+                "system": file,
+                "start_time_s": start_time,
+                "stop_time_s": stop_time,
+                "end_time_s": start_time + simulated,
+                "step_size_s": step_size,
+                "steps": completed_steps,
+                "coupling": coupling,
+                "order": [m.name for m in algorithm.order],
+                "wall_time_s": loop_wall,
+                "total_wall_time_s": time.perf_counter() - load_started,
+                "realtime_factor": (simulated / loop_wall) if loop_wall > 0 and completed_steps else None,
+                "wall_time_per_step_us": (1e6 * loop_wall / completed_steps) if completed_steps else None,
+                "components": {
+                    d.name: str(overrides.get(d.name, d.fmu_path or d.fmu_source))
+                    for d in structure.components
+                },
+                "parameters": texts,
+                "recorded_columns": len(recorder.columns),
+                "warnings": warnings,
+                "error": None if error is None else error.as_dict(),
+                "failed_at_time_s": failure_time,
+                "failed_at_step": failure_step,  # the step from failed_at_time_s that did not complete
+                "interrupted_by": interrupts.received if status == "interrupted" else None,
+                "python": sys.version.split()[0],
+                "machine": platform.platform(),
+            }
+            if timer is not None:
+                summary["realtime_overruns"] = timer.overruns
+                summary["realtime_max_lateness_s"] = timer.max_lateness
+            return summary
+
         try:
+            if stream is not None:
+                stream.send_summary(describe("running"))
             algorithm.initialize(start_time, start_time + steps * step_size)
             algorithm.prepare_recording(recorder)
             bar = _progress_bar(steps, progress)
@@ -136,13 +200,17 @@ def simulate(
             loop_started = time.perf_counter()
             timer = RealTimeTimer(start_time, wall_start=loop_started) if realtime else None
             # a signal from here on is taken after the first step: the results then hold t_0 and t_1
-            after_step = _after_step_hook(bar, timer, interrupts)
+            report = None if stream is None else _SummaryUpdates(recorder, stream, describe)
+            after_step = _after_step_hook(bar, timer, interrupts, report)
             algorithm.run(recorder, start_time, steps, after_step)
         except StepFailure as failure:
             status, error = "failed", failure.error
             failure_time, failure_step = failure.time, failure.step
         except MasterError as failure:  # in initialisation
             status, error, failure_time = "failed", failure, start_time
+        except ResultsWriteError as failure:
+            status, error = "failed", MasterError(f"writing the results failed: {failure}", file=str(out))
+            failure_time = start_time + max(recorder.recorded - 1, 0) * step_size
         except KeyboardInterrupt:
             status = "interrupted"
         finally:
@@ -150,43 +218,29 @@ def simulate(
             if bar is not None:
                 bar.close()
             running.free()
-        total_wall = time.perf_counter() - load_started
-
-        completed_steps = max(recorder.rows - 1, 0)
-        simulated = completed_steps * step_size
-        summary: dict[str, Any] = {
-            "status": status,
-            "system": file,
-            "start_time_s": start_time,
-            "stop_time_s": stop_time,
-            "end_time_s": start_time + simulated,
-            "step_size_s": step_size,
-            "steps": completed_steps,
-            "coupling": coupling,
-            "order": [m.name for m in algorithm.order],
-            "wall_time_s": loop_wall,
-            "total_wall_time_s": total_wall,
-            "realtime_factor": (simulated / loop_wall) if loop_wall > 0 and completed_steps else None,
-            "wall_time_per_step_us": (1e6 * loop_wall / completed_steps) if completed_steps else None,
-            "components": {
-                d.name: str(overrides.get(d.name, d.fmu_path or d.fmu_source)) for d in structure.components
-            },
-            "parameters": texts,
-            "recorded_columns": len(recorder.columns),
-            "warnings": warnings,
-            "error": None if error is None else error.as_dict(),
-            "failed_at_time_s": failure_time,
-            "failed_at_step": failure_step,  # the step from failed_at_time_s that did not complete
-            "interrupted_by": interrupts.received if status == "interrupted" else None,
-            "python": sys.version.split()[0],
-            "machine": platform.platform(),
-        }
-        if timer is not None:
-            summary["realtime_overruns"] = timer.overruns
-            summary["realtime_max_lateness_s"] = timer.max_lateness
-        result = SimulationResult(status, summary, recorder.columns, recorder.values(), error, warnings)
+        if stream is not None:
+            try:
+                recorder.flush()
+            except ResultsWriteError:
+                pass  # the writer ended: close() says why
+            try:
+                stream.close()
+            except ResultsWriteError as failure:
+                if error is None:
+                    status = "failed"
+                    error = MasterError(f"writing the results failed: {failure}", file=str(out))
+                    failure_time = start_time + max(recorder.recorded - 1, 0) * step_size
+        summary = describe(status, loop_wall)
+        result = SimulationResult(
+            status,
+            summary,
+            recorder.columns,
+            error,
+            warnings,
+            rows_in_memory=recorder.values() if stream is None else None,
+        )
         if out is not None:
-            result.files = write_outputs(result, recorder, out, plot, interrupts)
+            result.files = write_outputs(result, out, plot, interrupts)
     finally:
         interrupts.stop()
     return result
@@ -194,15 +248,14 @@ def simulate(
 
 def write_outputs(
     result: SimulationResult,
-    recorder: Recorder,
     out: Path,
     plot: bool,
     interrupts: DeferredInterrupt | None = None,
 ) -> dict[str, Path]:
-    """Write results.csv, the figures if asked, and summary.json last; return the paths written.
+    """Write the figures if asked and summary.json last (results.csv is written already); return the paths.
 
-    With ``interrupts`` (active while this runs), a signal that arrives while the files are written lets
-    results.csv be finished, skips the figures and makes a completed run's summary say ``interrupted``.
+    With ``interrupts`` (active while this runs), a signal that arrives while the files are written skips
+    the figures and makes a completed run's summary say ``interrupted``.
     """
     # A completed run took no signal during its steps: any signal noted came after them.
     signals_before = 0 if interrupts is None or result.status == "completed" else interrupts.count
@@ -212,8 +265,8 @@ def write_outputs(
 
     out.mkdir(parents=True, exist_ok=True)
     files = {"results": out / "results.csv", "summary": out / "summary.json"}
-    recorder.write_csv(files["results"])
-    if plot and recorder.rows > 1 and not signalled_since_the_run():
+    result.files = files
+    if plot and result.summary["steps"] > 0 and not signalled_since_the_run():
         from master.plotting import plot_results
 
         for path in plot_results(result, out):
@@ -225,6 +278,23 @@ def write_outputs(
         )
     write_json(files["summary"], result.summary)
     return files
+
+
+class _SummaryUpdates:
+    """Rewrites summary.json (``status: running``) every :data:`SUMMARY_INTERVAL_S` of wall time."""
+
+    def __init__(self, recorder: Recorder, stream: ResultStream, describe: Callable[[str], dict]) -> None:
+        self.recorder = recorder
+        self.stream = stream
+        self.describe = describe
+        self.due = time.perf_counter() + SUMMARY_INTERVAL_S
+
+    def __call__(self) -> None:
+        now = time.perf_counter()
+        if now >= self.due:
+            self.recorder.flush()  # the summary counts the rows that are in the file
+            self.stream.send_summary(self.describe("running"))
+            self.due = now + SUMMARY_INTERVAL_S
 
 
 def _check_output_folder(out: Path) -> None:
@@ -248,7 +318,7 @@ def _allocate_recorder(columns: list[Column], steps: int, file: str) -> Recorder
         problem = f"more than this machine's {physical / 1e9:.3g} GB of memory"
     else:
         try:
-            return Recorder(columns, steps)
+            return Recorder(columns, steps + 1)
         except (MemoryError, ValueError) as error:  # ValueError: more rows than numpy can index
             problem = f"more than can be allocated ({error})"
     raise MasterError(
@@ -256,6 +326,23 @@ def _allocate_recorder(columns: list[Column], steps: int, file: str) -> Recorder
         "shorten the run, lengthen the step or --record fewer variables",
         file=file,
     )
+
+
+def _check_disk_space(out: Path, columns: list[Column], steps: int, file: str) -> None:
+    """Refuse a run whose results.csv cannot fit on the disk of ``out`` even at two bytes a value (one
+    digit and a comma: no value is shorter)."""
+    existing = out
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    needed = (steps + 1) * (len(columns) + 1) * 2
+    free = shutil.disk_usage(existing).free
+    if needed > free:
+        raise MasterError(
+            f"recording {steps:.6g} steps of {len(columns)} columns needs at least {needed / 1e9:.3g} GB "
+            f"of disk for results.csv, more than the {free / 1e9:.3g} GB free there: shorten the run, "
+            "lengthen the step or --record fewer variables",
+            file=file,
+        )
 
 
 def _physical_memory() -> int | None:
@@ -288,12 +375,17 @@ def _progress_bar(steps: int, progress: bool | None):
     )
 
 
-def _after_step_hook(bar, timer: RealTimeTimer | None, interrupts: DeferredInterrupt):
+def _after_step_hook(
+    bar, timer: RealTimeTimer | None, interrupts: DeferredInterrupt, report: _SummaryUpdates | None
+):
     def after_step(step: int, simulated_time: float) -> None:
         interrupts.check()
         if timer is not None:
             timer.wait_until(simulated_time)
-        if bar is not None and step % PROGRESS_UPDATE_STEPS == 0:
-            bar.update(PROGRESS_UPDATE_STEPS)
+        if step % PROGRESS_UPDATE_STEPS == 0:
+            if bar is not None:
+                bar.update(PROGRESS_UPDATE_STEPS)
+            if report is not None:
+                report()
 
     return after_step

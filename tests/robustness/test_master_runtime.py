@@ -318,61 +318,54 @@ def test_an_interrupt_during_the_steps_writes_the_results_so_far(
     )
 
 
-def interrupt_while_writing(
-    system: Path, out: Path, signal_number: int, stop_time: str, after_a_chunk: bool
-) -> tuple[int, str, int]:
-    """Run to the end, then send the signal while results.csv is being written.
+def interrupt_while_writing(system: Path, out: Path, signal_number: int, stop_time: str) -> tuple[int, str]:
+    """Run to the end with --plot, then send the signal while the run writes its last files.
 
-    The process is stopped (SIGSTOP) as soon as the temporary results file appears (``after_a_chunk``: as
-    soon as it holds a first chunk of rows); if that file is still there while the process stands still,
-    the process is inside the writing of results.csv, and the signal arrives there when it continues
-    (SIGCONT). Returns the exit code, the standard error and the size the file had when the signal came.
+    The rows reach results.csv while the run goes on; once every row is there, the steps are done and the
+    master is finishing its files (the figures take a second or more). The process is stopped (SIGSTOP) as
+    soon as every row is in results.csv; summary.json still says ``running`` there, which proves the signal
+    arrives before the run's last summary; it arrives when the process continues (SIGCONT). Returns the
+    exit code and the standard error.
     """
-    master = MasterProcess([system, "--stop-time", stop_time, "--out", out])
+    rows = round(float(stop_time) / STEP) + 1
+    master = MasterProcess([system, "--stop-time", stop_time, "--out", out, "--plot"])
     try:
         master.wait_for_the_first_step()
         deadline = time.monotonic() + 120
-        while True:
-            temporaries = list(out.glob(".results.csv.*.tmp")) if out.is_dir() else []
-            if temporaries and (not after_a_chunk or temporaries[0].stat().st_size > 0):
-                master.process.send_signal(signal.SIGSTOP)
-                assert temporaries[0].exists(), "missed the writing of results.csv"
-                size = temporaries[0].stat().st_size
-                break
-            assert master.process.poll() is None, "the run ended before results.csv was written"
+        results = out / "results.csv"
+        while not (results.is_file() and results.read_bytes().count(b"\n") == rows + 1):
+            assert master.process.poll() is None, "the run ended before its rows were seen"
             assert time.monotonic() < deadline
             time.sleep(0.0005)
+        master.process.send_signal(signal.SIGSTOP)
+        status = json.loads((out / "summary.json").read_text())["status"]
+        assert status == "running", "missed the end of the run: its last summary was written already"
         master.process.send_signal(signal_number)
         master.process.send_signal(signal.SIGCONT)
-        return *master.finish(), size
+        return master.finish()
     finally:
         master.close()
 
 
 @pytest.mark.parametrize(
-    ("signal_number", "stop_time", "after_a_chunk"),
-    [
-        (signal.SIGTERM, 4, False),
-        pytest.param(signal.SIGINT, 12, True, marks=pytest.mark.slow),  # between chunks of 5000 rows
-    ],
-    ids=["SIGTERM-as-it-begins", "SIGINT-after-a-chunk"],
+    ("signal_number", "stop_time"),
+    [(signal.SIGTERM, 4), pytest.param(signal.SIGINT, 12, marks=pytest.mark.slow)],
+    ids=["SIGTERM", "SIGINT-longer-run"],
 )
-def test_an_interrupt_while_results_csv_is_written_lets_it_be_finished(
+def test_an_interrupt_while_the_last_files_are_written_lets_them_be_finished(
     signal_number: int,
     stop_time: int,
-    after_a_chunk: bool,
     master_runtime_systems: dict[str, Path],
     tmp_path: Path,
 ) -> None:
-    """The interrupt must not delete the half-written file, leaving no results.csv and no summary.json."""
-    returncode, stderr, size = interrupt_while_writing(
-        master_runtime_systems["wide"], tmp_path, signal_number, str(stop_time), after_a_chunk
+    """The interrupt must not lose results.csv or summary.json once every step is done."""
+    returncode, stderr = interrupt_while_writing(
+        master_runtime_systems["wide"], tmp_path, signal_number, str(stop_time)
     )
     assert returncode == EXIT_INTERRUPTED, stderr
     header, rows = read_valid_csv(tmp_path / "results.csv")
     steps = round(stop_time / STEP)
     assert len(header) == 1 + 65 + 2 and len(rows) == steps + 1  # every step: the run had completed
-    assert size < (tmp_path / "results.csv").stat().st_size  # the signal came with the file half written
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["steps"] == steps
     assert summary["interrupted_by"] == signal.Signals(signal_number).name

@@ -1,0 +1,129 @@
+"""What durable runs cost: the step loop with streamed results, memory against run length, real-time pacing.
+
+    python benchmarks/durable_runs.py loop [--seconds 20] [--rounds 3]   the step loop, in memory vs streamed
+    python benchmarks/durable_runs.py memory [--short 600] [--long 3600]  peak memory of two run lengths
+    python benchmarks/durable_runs.py realtime [--seconds 30]             --realtime lateness and overruns
+
+Each prints its figures (docs/performance.md, "Durable runs", quotes them). ``loop`` steps the crane system
+(build/crane.ssp, built by build.py) in this process, once recording into memory and once streaming to a
+results.csv through the writer process, alternately ``--rounds`` times, and prints the wall and CPU time per
+step of the loop itself (this process's CPU only: the writer works on another core). ``memory`` runs
+``python -m master simulate`` for each length and prints the peak resident memory of the master process.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from master.algorithm import FixedStepAlgorithm  # noqa: E402
+from master.observer import Recorder, ResultStream  # noqa: E402
+from master.system import System  # noqa: E402
+from master.system_structure import load_system_structure  # noqa: E402
+
+SYSTEM = ROOT / "build" / "crane.ssp"
+STEP = 1e-3  # [s]
+
+
+def loop_cost(stop_time: float, streamed: bool, folder: Path) -> dict[str, float]:
+    """Wall and CPU microseconds per step of the crane's step loop, recording in memory or streamed."""
+    steps = round(stop_time / STEP)
+    system = System(load_system_structure(SYSTEM))
+    stream = None
+    try:
+        algorithm = FixedStepAlgorithm(system, STEP, "gauss-seidel")
+        algorithm.initialize(0.0, steps * STEP)
+        if streamed:
+            stream = ResultStream(folder / "results.csv", folder / "summary.json", system.columns)
+        recorder = Recorder(system.columns, steps + 1, stream)
+        algorithm.prepare_recording(recorder)
+        wall, cpu = time.perf_counter(), time.thread_time()
+        algorithm.run(recorder, 0.0, steps)
+        recorder.flush()
+        wall, cpu = time.perf_counter() - wall, time.thread_time() - cpu
+    finally:
+        if stream is not None:
+            stream.close()
+        system.free()
+    return {"wall_us_per_step": 1e6 * wall / steps, "cpu_us_per_step": 1e6 * cpu / steps}
+
+
+def loop(arguments: argparse.Namespace) -> None:
+    figures: dict[str, list[dict[str, float]]] = {"memory": [], "streamed": []}
+    with tempfile.TemporaryDirectory() as folder:
+        loop_cost(1.0, False, Path(folder))  # numba kernels loaded, caches warm
+        for _ in range(arguments.rounds):
+            for kind in figures:
+                figures[kind].append(loop_cost(arguments.seconds, kind == "streamed", Path(folder)))
+    for kind, runs in figures.items():
+        wall = statistics.median(r["wall_us_per_step"] for r in runs)
+        cpu = statistics.median(r["cpu_us_per_step"] for r in runs)
+        print(f"{kind:>9}: wall {wall:7.2f} us/step, CPU {cpu:7.2f} us/step (median of {len(runs)})")
+    memory_cpu = statistics.median(r["cpu_us_per_step"] for r in figures["memory"])
+    streamed_cpu = statistics.median(r["cpu_us_per_step"] for r in figures["streamed"])
+    print(f"streaming costs the loop {100 * (streamed_cpu / memory_cpu - 1):+.2f} % CPU per step")
+
+
+def peak_memory(stop_time: float, folder: Path) -> dict[str, float]:
+    """Peak resident memory [MB] and wall time [s] of ``python -m master simulate`` of the crane system."""
+    started = time.perf_counter()
+    command = [sys.executable, "-m", "master", "simulate", str(SYSTEM), "--stop-time", str(stop_time)]
+    process = subprocess.Popen(
+        [*command, "--out", str(folder), "--no-progress"],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+    )
+    _, status, usage = os.wait4(process.pid, 0)
+    process.returncode = os.waitstatus_to_exitcode(status)
+    if process.returncode != 0:
+        raise SystemExit(f"the run of {stop_time} s ended with {process.returncode}")
+    summary = json.loads((folder / "summary.json").read_text())
+    return {
+        "peak_rss_mb": usage.ru_maxrss / 1024,  # Linux reports kB
+        "wall_s": time.perf_counter() - started,
+        "steps": summary["steps"],
+        "results_mb": (folder / "results.csv").stat().st_size / 1e6,
+    }
+
+
+def memory(arguments: argparse.Namespace) -> None:
+    figures = {}
+    for stop_time in (arguments.short, arguments.long):
+        with tempfile.TemporaryDirectory() as folder:
+            figures[stop_time] = peak_memory(stop_time, Path(folder))
+        f = figures[stop_time]
+        print(
+            f"{stop_time:7g} s simulated: peak resident memory {f['peak_rss_mb']:7.1f} MB, "
+            f"{f['steps']} steps, results.csv {f['results_mb']:.0f} MB, {f['wall_s']:.0f} s"
+        )
+    difference = figures[arguments.long]["peak_rss_mb"] - figures[arguments.short]["peak_rss_mb"]
+    print(f"the longer run's peak is {difference:+.1f} MB from the shorter one's")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    command = commands.add_parser("loop")
+    command.add_argument("--seconds", type=float, default=20.0)
+    command.add_argument("--rounds", type=int, default=3)
+    command = commands.add_parser("memory")
+    command.add_argument("--short", type=float, default=600.0)
+    command.add_argument("--long", type=float, default=3600.0)
+    arguments = parser.parse_args()
+    {"loop": loop, "memory": memory}[arguments.command](arguments)
+    sys.stdout.flush()
+    os._exit(0)  # pythonfmu 0.7 can abort the interpreter's exit-time cleanup (docs/master.md)
+
+
+if __name__ == "__main__":
+    main()
