@@ -191,13 +191,17 @@ class FixedStepAlgorithm:
         start_time: float,
         steps: int,
         after_step: Callable[[int, float], None] | None = None,
+        first_step: int = 0,
     ) -> None:
-        """Take ``steps`` steps from ``start_time`` and record each point; raise :class:`StepFailure`."""
-        self.record(recorder, start_time)
+        """Take the steps ``first_step`` to ``steps - 1`` from ``start_time`` and record each point after them
+        (and the start, when ``first_step`` is 0); raise :class:`StepFailure`. ``first_step`` > 0 continues a
+        run whose state after that many steps was restored (:mod:`master.checkpoint`)."""
+        if first_step == 0:
+            self.record(recorder, start_time)
         step_size = self.step_size
         jacobi = self.coupling == "jacobi"
         order = self.order
-        for k in range(steps):
+        for k in range(first_step, steps):
             time = start_time + k * step_size
             member = order[0]
             try:

@@ -129,7 +129,7 @@ def build_parser_and_handlers() -> tuple[argparse.ArgumentParser, dict[str, Hand
     )
     add_run_options(simulate, "default: the SSD's stop time, 0.001 s, gauss-seidel")
     simulate.add_argument(
-        "--start-time", type=float, default=0.0, help="simulated start time [s] (default 0)"
+        "--start-time", type=float, default=None, help="simulated start time [s] (default 0)"
     )
     simulate.add_argument(
         "--order", default=None, help="Gauss-Seidel order as comma-separated component names"
@@ -146,6 +146,20 @@ def build_parser_and_handlers() -> tuple[argparse.ArgumentParser, dict[str, Hand
     )
     simulate.add_argument(
         "--log", action="store_true", help="print the FMUs' warnings and errors as they come"
+    )
+    simulate.add_argument(
+        "--checkpoint-interval",
+        type=float,
+        default=None,
+        metavar="S",
+        help="save a checkpoint (every FMU's serialized state) every S seconds of simulated time",
+    )
+    simulate.add_argument(
+        "--resume",
+        default=None,
+        metavar="DIR",
+        help="continue the stopped or killed run in DIR from its last checkpoint, appending to its "
+        "results (options not given are the run's own)",
     )
     for entry_point in command_entry_points():
         name, where = entry_point.name, entry_point.value
@@ -192,25 +206,64 @@ def announce(line: str) -> None:
 def run_simulate(arguments: argparse.Namespace) -> int:
     from master.simulation import simulate
 
+    options = {
+        "stop_time": arguments.stop_time,
+        "step_size": arguments.step_size,
+        "start_time": arguments.start_time,
+        "coupling": arguments.coupling,
+        "order": None if arguments.order is None else [n.strip() for n in arguments.order.split(",")],
+        "fmu": parse_pairs(arguments.fmu, "--fmu") or None,
+        "parameters": parse_pairs(arguments.set, "--set") or None,
+        "record": arguments.record,
+        "checkpoint_interval": arguments.checkpoint_interval,
+    }
+    out = Path(arguments.out or "out")
+    if arguments.resume is not None:
+        if arguments.out is not None and Path(arguments.out) != Path(arguments.resume):
+            raise MasterError(f"--out {arguments.out} and --resume {arguments.resume} name two folders")
+        out = Path(arguments.resume)
+        options = _options_of_the_resumed_run(out, options)
     result = simulate(
         arguments.system,
-        stop_time=arguments.stop_time,
-        step_size=1e-3 if arguments.step_size is None else arguments.step_size,
-        start_time=arguments.start_time,
-        coupling=arguments.coupling or "gauss-seidel",
-        order=None if arguments.order is None else [n.strip() for n in arguments.order.split(",")],
-        fmu=parse_pairs(arguments.fmu, "--fmu"),
-        parameters=parse_pairs(arguments.set, "--set"),
-        record=arguments.record,
-        out_dir=Path(arguments.out or "out"),
+        stop_time=options["stop_time"],
+        step_size=1e-3 if options["step_size"] is None else options["step_size"],
+        start_time=options["start_time"] or 0.0,
+        coupling=options["coupling"] or "gauss-seidel",
+        order=options["order"],
+        fmu=options["fmu"],
+        parameters=options["parameters"],
+        record=options["record"],
+        out_dir=out,
         plot=arguments.plot,
         realtime=arguments.realtime,
         progress=False if arguments.no_progress else None,
         echo_log=arguments.log,
         on_start=announce,
+        checkpoint_interval=options["checkpoint_interval"],
+        resume=arguments.resume is not None,
     )
     print_table(summary_rows(result.summary, result.files))
     return finish(result)
+
+
+def _options_of_the_resumed_run(folder: Path, given: dict) -> dict:
+    """The run options for ``--resume``: those given on the command line, the others from the checkpoint
+    (``simulate`` then refuses any that differ from the run's own)."""
+    from master.checkpoint import read_checkpoint
+
+    saved = read_checkpoint(folder).options
+    names = {
+        "stop_time": "stop_time_s",
+        "step_size": "step_size_s",
+        "start_time": "start_time_s",
+        "coupling": "coupling",
+        "order": "order",
+        "fmu": "fmu",
+        "parameters": "parameters",
+        "record": "record",
+        "checkpoint_interval": "checkpoint_interval_s",
+    }
+    return {key: saved.get(names[key]) if value is None else value for key, value in given.items()}
 
 
 def finish(result) -> int:

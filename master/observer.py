@@ -230,6 +230,26 @@ class Recorder:
         return self.data[: self.rows]
 
 
+def wait_until_no_writer(results: Path, timeout_s: float = 30.0) -> None:
+    """Wait until no writer process holds the lock on ``results`` (a killed run's writer can still be
+    writing its last rows); a MasterError naming the file if one still holds it after ``timeout_s``."""
+    if not results.is_file():
+        return
+    deadline = time.monotonic() + timeout_s
+    with open(results, "rb") as stream:
+        while True:
+            try:
+                fcntl.flock(stream, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                fcntl.flock(stream, fcntl.LOCK_UN)
+                return
+            except BlockingIOError:
+                if time.monotonic() >= deadline:
+                    raise MasterError(
+                        "another run is writing into this file (it holds its lock)", file=str(results)
+                    ) from None
+                time.sleep(0.01)
+
+
 @dataclass(frozen=True)
 class ResultsFile:
     """What :func:`read_results` read: the column labels (``time`` first) and the rows."""

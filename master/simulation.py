@@ -14,6 +14,7 @@ half a second before the kill and a summary that still says ``running``. Every F
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import platform
@@ -28,9 +29,26 @@ from typing import Any
 import numpy as np
 
 from master.algorithm import FixedStepAlgorithm, StepFailure, check_options
+from master.checkpoint import (
+    Checkpoint,
+    Checkpointer,
+    check_same_options,
+    check_states_can_be_saved,
+    read_checkpoint,
+    restore,
+    steps_per_interval,
+)
 from master.errors import MasterError
 from master.interrupts import DeferredInterrupt
-from master.observer import Column, Recorder, ResultStream, ResultsWriteError, read_results, write_json
+from master.observer import (
+    Column,
+    Recorder,
+    ResultStream,
+    ResultsWriteError,
+    read_results,
+    wait_until_no_writer,
+    write_json,
+)
 from master.system import System
 from master.system_structure import load_system_structure
 from master.timer import RealTimeTimer
@@ -88,6 +106,8 @@ def simulate(
     progress: bool | None = None,
     echo_log: bool = False,
     on_start: Callable[[str], None] | None = None,
+    checkpoint_interval: float | None = None,
+    resume: bool = False,
 ) -> SimulationResult:
     """Run ``system`` (an .ssp or .ssd file) from ``start_time`` to ``stop_time`` with a fixed step.
 
@@ -97,6 +117,11 @@ def simulate(
     and only for runs that last longer than a second. Problems with the inputs raise :class:`MasterError`
     before the first step; a failure during the run is returned as ``status == "failed"``. ``on_start`` is
     called with a one-line description when the first step begins.
+
+    ``checkpoint_interval`` [s of simulated time, a whole multiple of the step] saves a checkpoint that
+    often into ``out_dir`` (every FMU must be able to serialize its state). ``resume=True`` continues the
+    stopped or killed run in ``out_dir`` from its last checkpoint and appends to its results; the other
+    arguments must be the ones that run was started with (:mod:`master.checkpoint`).
     """
     structure = load_system_structure(system)
     file = str(structure.file)
@@ -120,6 +145,30 @@ def simulate(
         _check_output_folder(out)
     texts = {key: _as_text(value) for key, value in (parameters or {}).items()}
     overrides = {key: Path(value) for key, value in (fmu or {}).items()}
+    checkpoint_every = None
+    if checkpoint_interval is not None:
+        checkpoint_every = steps_per_interval(checkpoint_interval, step_size, "--checkpoint-interval", file)
+        if out is None:
+            raise MasterError("checkpoints need an output folder", file=file)
+    options = {
+        "system": str(Path(structure.file).resolve()),
+        "start_time_s": start_time,
+        "stop_time_s": stop_time,
+        "step_size_s": step_size,
+        "coupling": coupling,
+        "order": order,
+        "fmu": {key: str(path.resolve()) for key, path in overrides.items()},
+        "parameters": texts,
+        "record": record,
+        "checkpoint_interval_s": checkpoint_interval,
+    }
+    checkpoint = None
+    if resume:
+        if out is None:
+            raise MasterError("resuming needs the output folder of the run to resume", file=file)
+        wait_until_no_writer(out / "results.csv")  # a killed run's writer may be finishing its rows
+        checkpoint = _checkpoint_to_resume(out, options)
+    first_step = 0 if checkpoint is None else checkpoint.step
 
     # Signals are taken between steps, never inside an FMU, and not while the last results are written.
     interrupts = DeferredInterrupt()
@@ -130,14 +179,23 @@ def simulate(
         stream = None
         try:
             algorithm = FixedStepAlgorithm(running, step_size, coupling, order)
+            if checkpoint_every is not None:
+                check_states_can_be_saved(running)
             if out is None:
                 recorder = _allocate_recorder(running.columns, steps, file)
             interrupts.check()  # a signal while the FMUs loaded
             if out is not None:
                 _check_disk_space(out, running.columns, steps, file)
                 out.mkdir(parents=True, exist_ok=True)
-                stream = ResultStream(out / "results.csv", out / "summary.json", running.columns)
+                stream = ResultStream(
+                    out / "results.csv",
+                    out / "summary.json",
+                    running.columns,
+                    start=None if checkpoint is None else checkpoint.results_bytes,
+                )
                 recorder = Recorder(running.columns, steps + 1, stream)
+                if checkpoint is not None:
+                    recorder.handed_over = checkpoint.rows  # the rows up to the checkpoint are in the file
         except BaseException:
             running.free()
             raise
@@ -153,6 +211,7 @@ def simulate(
                 loop_wall = time.perf_counter() - loop_started
             completed_steps = max(recorder.recorded - 1, 0)
             simulated = completed_steps * step_size
+            stepped = (completed_steps - first_step) * step_size  # by this process
             summary: dict[str, Any] = {
                 "status": status,
                 "system": file,
@@ -165,8 +224,8 @@ def simulate(
                 "order": [m.name for m in algorithm.order],
                 "wall_time_s": loop_wall,
                 "total_wall_time_s": time.perf_counter() - load_started,
-                "realtime_factor": (simulated / loop_wall) if loop_wall > 0 and completed_steps else None,
-                "wall_time_per_step_us": (1e6 * loop_wall / completed_steps) if completed_steps else None,
+                "realtime_factor": (stepped / loop_wall) if loop_wall > 0 and stepped > 0 else None,
+                "wall_time_per_step_us": (1e6 * loop_wall * step_size / stepped) if stepped > 0 else None,
                 "components": {
                     d.name: str(overrides.get(d.name, d.fmu_path or d.fmu_source))
                     for d in structure.components
@@ -178,6 +237,8 @@ def simulate(
                 "failed_at_time_s": failure_time,
                 "failed_at_step": failure_step,  # the step from failed_at_time_s that did not complete
                 "interrupted_by": interrupts.received if status == "interrupted" else None,
+                "checkpoint_interval_s": checkpoint_interval,
+                "resumed_at_step": None if checkpoint is None else checkpoint.step,
                 "python": sys.version.split()[0],
                 "machine": platform.platform(),
             }
@@ -190,19 +251,27 @@ def simulate(
             if stream is not None:
                 stream.send_summary(describe("running"))
             algorithm.initialize(start_time, start_time + steps * step_size)
+            if checkpoint is not None:
+                restore(running, checkpoint)
             algorithm.prepare_recording(recorder)
-            bar = _progress_bar(steps, progress)
+            bar = _progress_bar(steps - first_step, progress)
             if on_start is not None:
+                resumed = "" if checkpoint is None else f", resumed at t = {checkpoint.time:g} s"
                 on_start(
                     f"simulating {structure.file}: {len(structure.components)} components, {start_time:g} to "
-                    f"{start_time + steps * step_size:g} s in {steps} steps of {step_size:g} s ({coupling})"
+                    f"{start_time + steps * step_size:g} s in {steps} steps of {step_size:g} s "
+                    f"({coupling}){resumed}"
                 )
             loop_started = time.perf_counter()
-            timer = RealTimeTimer(start_time, wall_start=loop_started) if realtime else None
+            resumed_time = start_time + first_step * step_size
+            timer = RealTimeTimer(resumed_time, wall_start=loop_started) if realtime else None
             # a signal from here on is taken after the first step: the results then hold t_0 and t_1
             report = None if stream is None else _SummaryUpdates(recorder, stream, describe)
-            after_step = _after_step_hook(bar, timer, interrupts, report)
-            algorithm.run(recorder, start_time, steps, after_step)
+            checkpoints = None
+            if checkpoint_every is not None and stream is not None:
+                checkpoints = Checkpointer(running, recorder, stream, options, checkpoint_every)
+            after_step = _after_step_hook(bar, timer, interrupts, report, checkpoints)
+            algorithm.run(recorder, start_time, steps, after_step, first_step)
         except StepFailure as failure:
             status, error = "failed", failure.error
             failure_time, failure_step = failure.time, failure.step
@@ -328,6 +397,20 @@ def _allocate_recorder(columns: list[Column], steps: int, file: str) -> Recorder
     )
 
 
+def _checkpoint_to_resume(out: Path, options: dict[str, Any]) -> Checkpoint:
+    """The last checkpoint of the run in ``out``, if that run did not complete and had these options."""
+    summary_path = out / "summary.json"
+    try:
+        status = json.loads(summary_path.read_text(encoding="utf-8")).get("status")
+    except (OSError, ValueError, AttributeError):
+        status = None  # a run killed before its first summary: the checkpoint decides
+    if status == "completed":
+        raise MasterError("nothing to resume: the run completed", file=str(summary_path))
+    checkpoint = read_checkpoint(out)
+    check_same_options(checkpoint, options, out)
+    return checkpoint
+
+
 def _check_disk_space(out: Path, columns: list[Column], steps: int, file: str) -> None:
     """Refuse a run whose results.csv cannot fit on the disk of ``out`` even at two bytes a value (one
     digit and a comma: no value is shorter)."""
@@ -376,9 +459,15 @@ def _progress_bar(steps: int, progress: bool | None):
 
 
 def _after_step_hook(
-    bar, timer: RealTimeTimer | None, interrupts: DeferredInterrupt, report: _SummaryUpdates | None
+    bar,
+    timer: RealTimeTimer | None,
+    interrupts: DeferredInterrupt,
+    report: _SummaryUpdates | None,
+    checkpoints: Checkpointer | None,
 ):
     def after_step(step: int, simulated_time: float) -> None:
+        if checkpoints is not None:
+            checkpoints.after_step(step, simulated_time)
         interrupts.check()
         if timer is not None:
             timer.wait_until(simulated_time)

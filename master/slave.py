@@ -262,6 +262,36 @@ class FmuSlave:
         if status > 1:
             self._check("fmi2DoStep", status)
 
+    @property
+    def can_serialize_state(self) -> bool:
+        """Whether the FMU declares canSerializeFMUstate (its state can be saved to bytes and set again)."""
+        return bool(self.model_description.coSimulation.canSerializeFMUstate)
+
+    def serialized_state(self) -> bytes:
+        """The FMU's state as bytes (fmi2GetFMUstate, fmi2SerializeFMUstate, fmi2FreeFMUstate)."""
+        state = self._state_call("fmi2GetFMUstate", self._fmu.getFMUstate)
+        try:
+            return bytes(self._state_call("fmi2SerializeFMUstate", self._fmu.serializeFMUstate, state))
+        finally:
+            self._state_call("fmi2FreeFMUstate", self._fmu.freeFMUstate, state)
+
+    def restore_serialized_state(self, data: bytes) -> None:
+        """Set the state ``data`` from :meth:`serialized_state` (fmi2DeSerializeFMUstate, fmi2SetFMUstate)."""
+        state = self._state_call("fmi2DeSerializeFMUstate", self._fmu.deSerializeFMUstate, data)
+        try:
+            self._state_call("fmi2SetFMUstate", self._fmu.setFMUstate, state)
+        finally:
+            self._state_call("fmi2FreeFMUstate", self._fmu.freeFMUstate, state)
+
+    def _state_call(self, function: str, call, *arguments: object):
+        """Call fmpy's binding of an FMU state function; an FmuCallError if it reports a failure."""
+        try:
+            return call(*arguments)
+        except Exception as error:  # fmpy raises FMICallException with the status
+            status = getattr(error, "status", 3)
+            status = status if isinstance(status, int) and 2 <= status <= 4 else 3
+            raise FmuCallError(self.component, function, status, list(self.messages)) from error
+
     def terminate(self) -> None:
         if self._state == "stepping":
             self._state = "terminated"
