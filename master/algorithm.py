@@ -73,6 +73,7 @@ class FixedStepAlgorithm:
         self.order: list[Member] = [system.members[n] for n in names]
         self._recorded_slices: list[tuple[np.ndarray, slice]] = []
         self._recorded_scatters: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self.steps_done = 0  # steps completed by run()
         self.warnings: list[str] = self._loop_warnings() if coupling == "gauss-seidel" else []
 
     def _loop_warnings(self) -> list[str]:
@@ -192,10 +193,15 @@ class FixedStepAlgorithm:
         steps: int,
         after_step: Callable[[int, float], None] | None = None,
         first_step: int = 0,
+        record_every: int = 1,
     ) -> None:
-        """Take the steps ``first_step`` to ``steps - 1`` from ``start_time`` and record each point after them
-        (and the start, when ``first_step`` is 0); raise :class:`StepFailure`. ``first_step`` > 0 continues a
-        run whose state after that many steps was restored (:mod:`master.checkpoint`)."""
+        """Take the steps ``first_step`` to ``steps - 1`` from ``start_time``; raise :class:`StepFailure`.
+
+        The start is recorded (when ``first_step`` is 0) and every point after a whole multiple of
+        ``record_every`` steps. ``first_step`` > 0 continues a run whose state after that many steps was
+        restored (:mod:`master.checkpoint`). :attr:`steps_done` counts the steps completed.
+        """
+        self.steps_done = first_step
         if first_step == 0:
             self.record(recorder, start_time)
         step_size = self.step_size
@@ -239,6 +245,8 @@ class FixedStepAlgorithm:
                     time,
                     k,
                 ) from error
-            self.record(recorder, start_time + (k + 1) * step_size)
+            self.steps_done = k + 1
+            if (k + 1) % record_every == 0:
+                self.record(recorder, start_time + (k + 1) * step_size)
             if after_step is not None:
                 after_step(k + 1, start_time + (k + 1) * step_size)

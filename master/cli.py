@@ -139,7 +139,16 @@ def build_parser_and_handlers() -> tuple[argparse.ArgumentParser, dict[str, Hand
         action="append",
         default=None,
         metavar="COMPONENT.VARIABLE",
-        help="record this variable (repeatable; default: every output of every component)",
+        help="record this variable, or every variable a pattern with shell wildcards matches "
+        "('hydraulics.pressure_*'; repeatable; default: every output of every component)",
+    )
+    simulate.add_argument(
+        "--output-interval",
+        type=float,
+        default=None,
+        metavar="H",
+        help="record every H seconds of simulated time only (a whole multiple of the step; default: "
+        "every step)",
     )
     simulate.add_argument(
         "--realtime", action="store_true", help="pace the steps to the wall clock, count overruns"
@@ -216,6 +225,7 @@ def run_simulate(arguments: argparse.Namespace) -> int:
         "parameters": parse_pairs(arguments.set, "--set") or None,
         "record": arguments.record,
         "checkpoint_interval": arguments.checkpoint_interval,
+        "output_interval": arguments.output_interval,
     }
     out = Path(arguments.out or "out")
     if arguments.resume is not None:
@@ -241,6 +251,7 @@ def run_simulate(arguments: argparse.Namespace) -> int:
         on_start=announce,
         checkpoint_interval=options["checkpoint_interval"],
         resume=arguments.resume is not None,
+        output_interval=options["output_interval"],
     )
     print_table(summary_rows(result.summary, result.files))
     return finish(result)
@@ -262,6 +273,7 @@ def _options_of_the_resumed_run(folder: Path, given: dict) -> dict:
         "parameters": "parameters",
         "record": "record",
         "checkpoint_interval": "checkpoint_interval_s",
+        "output_interval": "output_interval_s",
     }
     return {key: saved.get(names[key]) if value is None else value for key, value in given.items()}
 

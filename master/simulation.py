@@ -108,13 +108,16 @@ def simulate(
     on_start: Callable[[str], None] | None = None,
     checkpoint_interval: float | None = None,
     resume: bool = False,
+    output_interval: float | None = None,
 ) -> SimulationResult:
     """Run ``system`` (an .ssp or .ssd file) from ``start_time`` to ``stop_time`` with a fixed step.
 
     ``fmu`` replaces components by other FMUs with the same interface; ``parameters`` sets start values by
     ``component.variable`` (text is parsed by the variable's type); ``record`` lists the variables to record
-    (default: every output of every component). ``progress=None`` shows a progress bar only on a terminal
-    and only for runs that last longer than a second. Problems with the inputs raise :class:`MasterError`
+    (default: every output of every component; a name may hold shell wildcards, ``hydraulics.pressure_*``);
+    ``output_interval`` [s, a whole multiple of the step] records only the communication points that lie on
+    its grid from the start. ``progress=None`` shows a progress bar only on a terminal and only for runs
+    that last longer than a second. Problems with the inputs raise :class:`MasterError`
     before the first step; a failure during the run is returned as ``status == "failed"``. ``on_start`` is
     called with a one-line description when the first step begins.
 
@@ -145,6 +148,9 @@ def simulate(
         _check_output_folder(out)
     texts = {key: _as_text(value) for key, value in (parameters or {}).items()}
     overrides = {key: Path(value) for key, value in (fmu or {}).items()}
+    record_every = 1
+    if output_interval is not None:
+        record_every = steps_per_interval(output_interval, step_size, "--output-interval", file)
     checkpoint_every = None
     if checkpoint_interval is not None:
         checkpoint_every = steps_per_interval(checkpoint_interval, step_size, "--checkpoint-interval", file)
@@ -161,6 +167,7 @@ def simulate(
         "parameters": texts,
         "record": record,
         "checkpoint_interval_s": checkpoint_interval,
+        "output_interval_s": output_interval,
     }
     checkpoint = None
     if resume:
@@ -179,13 +186,14 @@ def simulate(
         stream = None
         try:
             algorithm = FixedStepAlgorithm(running, step_size, coupling, order)
+            algorithm.steps_done = first_step
             if checkpoint_every is not None:
                 check_states_can_be_saved(running)
             if out is None:
-                recorder = _allocate_recorder(running.columns, steps, file)
+                recorder = _allocate_recorder(running.columns, steps // record_every, file)
             interrupts.check()  # a signal while the FMUs loaded
             if out is not None:
-                _check_disk_space(out, running.columns, steps, file)
+                _check_disk_space(out, running.columns, steps // record_every, file)
                 out.mkdir(parents=True, exist_ok=True)
                 stream = ResultStream(
                     out / "results.csv",
@@ -209,7 +217,7 @@ def simulate(
             """The summary of the run as it stands (``running``) or as it ended (after ``loop_wall``)."""
             if loop_wall is None:
                 loop_wall = time.perf_counter() - loop_started
-            completed_steps = max(recorder.recorded - 1, 0)
+            completed_steps = algorithm.steps_done
             simulated = completed_steps * step_size
             stepped = (completed_steps - first_step) * step_size  # by this process
             summary: dict[str, Any] = {
@@ -232,6 +240,8 @@ def simulate(
                 },
                 "parameters": texts,
                 "recorded_columns": len(recorder.columns),
+                "recorded_rows": recorder.recorded,
+                "output_interval_s": step_size * record_every,
                 "warnings": warnings,
                 "error": None if error is None else error.as_dict(),
                 "failed_at_time_s": failure_time,
@@ -271,7 +281,7 @@ def simulate(
             if checkpoint_every is not None and stream is not None:
                 checkpoints = Checkpointer(running, recorder, stream, options, checkpoint_every)
             after_step = _after_step_hook(bar, timer, interrupts, report, checkpoints)
-            algorithm.run(recorder, start_time, steps, after_step, first_step)
+            algorithm.run(recorder, start_time, steps, after_step, first_step, record_every)
         except StepFailure as failure:
             status, error = "failed", failure.error
             failure_time, failure_step = failure.time, failure.step
@@ -279,7 +289,7 @@ def simulate(
             status, error, failure_time = "failed", failure, start_time
         except ResultsWriteError as failure:
             status, error = "failed", MasterError(f"writing the results failed: {failure}", file=str(out))
-            failure_time = start_time + max(recorder.recorded - 1, 0) * step_size
+            failure_time = start_time + algorithm.steps_done * step_size
         except KeyboardInterrupt:
             status = "interrupted"
         finally:
@@ -298,7 +308,7 @@ def simulate(
                 if error is None:
                     status = "failed"
                     error = MasterError(f"writing the results failed: {failure}", file=str(out))
-                    failure_time = start_time + max(recorder.recorded - 1, 0) * step_size
+                    failure_time = start_time + algorithm.steps_done * step_size
         summary = describe(status, loop_wall)
         result = SimulationResult(
             status,

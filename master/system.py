@@ -11,6 +11,7 @@ exchange is one numpy gather-scatter per group between the preallocated buffers 
 
 from __future__ import annotations
 
+import fnmatch
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -316,6 +317,9 @@ class System:
         return columns
 
     def _columns(self, record: list[str] | None) -> list[Column]:
+        """The recorded columns: every output by default; else each ``component.variable`` of ``record`` in
+        its order, where a name with shell wildcards (``*``, ``?``, ``[...]``: ``hydraulics.pressure_*``)
+        stands for every Real, Integer or Boolean variable it matches, in the FMUs' order."""
         if record is None:
             return [
                 Column(m.name, v.name, v.type_name)
@@ -328,18 +332,32 @@ class System:
             component, _, name = item.partition(".")
             if not name:
                 raise MasterError(f"--record {item}: expected COMPONENT.VARIABLE", file=self.file)
-            self.structure.component(component)
-            variable = self.members[component].slave.variable(name, "--record")
-            if variable.type_name not in FMI_TYPES:
-                raise MasterError(
-                    f"{variable.type_name} variables cannot be recorded",
-                    file="--record",
-                    component=component,
-                    variable=name,
-                )
-            column = Column(component, name, variable.type_name)
-            if column not in columns:  # a variable named twice is recorded once
-                columns.append(column)
+            if any(character in item for character in "*?["):
+                matched = [
+                    Column(m.name, v.name, v.type_name)
+                    for m in self.members.values()
+                    for v in m.slave.variables.values()
+                    if v.type_name in FMI_TYPES and fnmatch.fnmatchcase(f"{m.name}.{v.name}", item)
+                ]
+                if not matched:
+                    raise MasterError(
+                        f"--record {item}: the pattern matches no Real, Integer or Boolean variable",
+                        file=self.file,
+                    )
+            else:
+                self.structure.component(component)
+                variable = self.members[component].slave.variable(name, "--record")
+                if variable.type_name not in FMI_TYPES:
+                    raise MasterError(
+                        f"{variable.type_name} variables cannot be recorded",
+                        file="--record",
+                        component=component,
+                        variable=name,
+                    )
+                matched = [Column(component, name, variable.type_name)]
+            for column in matched:
+                if column not in columns:  # a variable named twice is recorded once
+                    columns.append(column)
         return columns
 
     # ------------------------------------------------------------------------------------------------------
