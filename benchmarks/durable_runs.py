@@ -2,13 +2,16 @@
 
     python benchmarks/durable_runs.py loop [--seconds 20] [--rounds 3]   the step loop, in memory vs streamed
     python benchmarks/durable_runs.py memory [--short 600] [--long 3600]  peak memory of two run lengths
-    python benchmarks/durable_runs.py realtime [--seconds 30]             --realtime lateness and overruns
+    python benchmarks/durable_runs.py realtime [--seconds 30] [--rounds 1] [--source DIR]
+                                                                        --realtime lateness and overruns
 
 Each prints its figures (docs/performance.md, "Durable runs", quotes them). ``loop`` steps the crane system
 (build/crane.ssp, built by build.py) in this process, once recording into memory and once streaming to a
 results.csv through the writer process, alternately ``--rounds`` times, and prints the wall and CPU time per
 step of the loop itself (this process's CPU only: the writer works on another core). ``memory`` runs
 ``python -m master simulate`` for each length and prints the peak resident memory of the master process.
+``realtime`` runs ``python -m master simulate --realtime`` from a source tree (``--source``: this one, or an
+older checkout to compare with) and prints the lateness figures its summary.json holds.
 """
 
 from __future__ import annotations
@@ -110,6 +113,33 @@ def memory(arguments: argparse.Namespace) -> None:
     print(f"the longer run's peak is {difference:+.1f} MB from the shorter one's")
 
 
+def realtime(arguments: argparse.Namespace) -> None:
+    """``python -m master simulate --realtime`` of the crane system from the source tree ``--source``, in a
+    process of its own; prints the summary's real-time figures."""
+    source = Path(arguments.source).resolve()
+    for _ in range(arguments.rounds):
+        with tempfile.TemporaryDirectory() as folder:
+            command = [sys.executable, "-m", "master", "simulate", str(SYSTEM), "--realtime", "--no-progress"]
+            process = subprocess.run(
+                [*command, "--stop-time", str(arguments.seconds), "--out", folder],
+                cwd=source,
+                env={**os.environ, "PYTHONPATH": str(source)},
+                capture_output=True,
+                text=True,
+                check=False,
+            )
+            if process.returncode != 0:
+                raise SystemExit(process.stderr)
+            summary = json.loads((Path(folder) / "summary.json").read_text())
+        figures = {key: value for key, value in summary.items() if key.startswith("realtime_")}
+        steps = summary["steps"]
+        late = figures.pop("realtime_overruns")
+        print(
+            f"{source.name}: {steps} steps, {late} overruns ({1e4 * late / steps:.2f} per 10,000), "
+            + ", ".join(f"{key[9:]} {value}" for key, value in figures.items())
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     commands = parser.add_subparsers(dest="command", required=True)
@@ -119,8 +149,12 @@ def main() -> None:
     command = commands.add_parser("memory")
     command.add_argument("--short", type=float, default=600.0)
     command.add_argument("--long", type=float, default=3600.0)
+    command = commands.add_parser("realtime")
+    command.add_argument("--seconds", type=float, default=30.0)
+    command.add_argument("--rounds", type=int, default=1)
+    command.add_argument("--source", default=str(ROOT), help="the source tree of the master to run")
     arguments = parser.parse_args()
-    {"loop": loop, "memory": memory}[arguments.command](arguments)
+    {"loop": loop, "memory": memory, "realtime": realtime}[arguments.command](arguments)
     sys.stdout.flush()
     os._exit(0)  # pythonfmu 0.7 can abort the interpreter's exit-time cleanup (docs/master.md)
 

@@ -151,7 +151,15 @@ def build_parser_and_handlers() -> tuple[argparse.ArgumentParser, dict[str, Hand
         "every step)",
     )
     simulate.add_argument(
-        "--realtime", action="store_true", help="pace the steps to the wall clock, count overruns"
+        "--realtime",
+        action="store_true",
+        help="pace the steps to the wall clock; report the lateness and overruns",
+    )
+    simulate.add_argument(
+        "--catch-up",
+        action="store_true",
+        help="with --realtime: after an overrun, run the steps without waiting until on schedule again "
+        "(default: the schedule moves by the overrun)",
     )
     simulate.add_argument(
         "--log", action="store_true", help="print the FMUs' warnings and errors as they come"
@@ -246,6 +254,7 @@ def run_simulate(arguments: argparse.Namespace) -> int:
         out_dir=out,
         plot=arguments.plot,
         realtime=arguments.realtime,
+        catch_up=arguments.catch_up,
         progress=False if arguments.no_progress else None,
         echo_log=arguments.log,
         on_start=announce,
@@ -331,10 +340,22 @@ def summary_rows(summary: dict, files: dict[str, Path]) -> list[tuple[str, str]]
         rows.append(
             (
                 "real-time overruns",
-                f"{summary['realtime_overruns']} "
+                f"{summary['realtime_overruns']} of {summary['realtime_steps']} steps "
                 f"(max lateness {1e3 * summary['realtime_max_lateness_s']:.3f} ms)",
             )
         )
+        if summary["realtime_steps"]:
+            rows.append(
+                (
+                    "real-time lateness",
+                    f"p50 {1e3 * summary['realtime_lateness_p50_s']:.3f} ms, "
+                    f"p99 {1e3 * summary['realtime_lateness_p99_s']:.3f} ms, "
+                    f"p99.9 {1e3 * summary['realtime_lateness_p999_s']:.3f} ms",
+                )
+            )
+        granted = summary.get("realtime_granted") or {}
+        cpu = "no CPU of its own" if granted.get("cpu") is None else f"CPU {granted['cpu']}"
+        rows.append(("real-time measures", f"{cpu}, {granted.get('scheduler')}"))
     rows += [(name, str(path)) for name, path in files.items()]
     return rows
 

@@ -1,9 +1,12 @@
-"""PNG figures of a run: one figure per component, one panel per recorded variable, against time."""
+"""PNG figures of a run: one figure per component, one panel per recorded variable, against time; and the
+histogram of a paced run's step lateness."""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 if TYPE_CHECKING:
     from master.simulation import SimulationResult
@@ -40,3 +43,28 @@ def plot_results(result: SimulationResult, out: Path) -> list[Path]:
         plt.close(figure)
         written.append(path)
     return written
+
+
+def plot_lateness(histogram: np.ndarray, bin_width: float, path: Path) -> Path:
+    """Write the histogram of the steps' real-time lateness (``histogram``: steps per bin of ``bin_width``
+    seconds, from 0) as a PNG, in milliseconds on a logarithmic count axis; return the path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    used = np.flatnonzero(histogram)
+    last = int(used[-1]) + 1 if used.size else 1
+    width = max(1, last // 200)  # at most about 200 bars
+    counts = np.add.reduceat(histogram[:last], np.arange(0, last, width))
+    edges = np.arange(len(counts)) * width * bin_width * 1e3
+    figure, axis = plt.subplots(figsize=(8.0, 3.5))
+    axis.bar(edges, counts, width=width * bin_width * 1e3, align="edge")
+    axis.set_yscale("log")
+    axis.set_xlabel("lateness after the step's deadline [ms]")
+    axis.set_ylabel("steps")
+    axis.set_title(f"real-time lateness of {int(histogram.sum())} steps")
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+    return path

@@ -14,6 +14,7 @@ half a second before the kill and a summary that still says ``running``. Every F
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -51,7 +52,7 @@ from master.observer import (
 )
 from master.system import System
 from master.system_structure import load_system_structure
-from master.timer import RealTimeTimer
+from master.timer import HISTOGRAM_BIN_S, RealTimeTimer, claim_the_processor
 
 PROGRESS_UPDATE_STEPS = 250
 SUMMARY_INTERVAL_S = 1.0  # [s] of wall time between rewrites of a running run's summary.json
@@ -72,6 +73,7 @@ class SimulationResult:
     warnings: list[str] = field(default_factory=list)
     files: dict[str, Path] = field(default_factory=dict)
     rows_in_memory: np.ndarray | None = None  # rows of [time, column values...], once in memory
+    lateness_histogram: np.ndarray | None = None  # --realtime: steps per 1 us bin of lateness
 
     @property
     def values(self) -> np.ndarray:
@@ -109,6 +111,7 @@ def simulate(
     checkpoint_interval: float | None = None,
     resume: bool = False,
     output_interval: float | None = None,
+    catch_up: bool = False,
 ) -> SimulationResult:
     """Run ``system`` (an .ssp or .ssd file) from ``start_time`` to ``stop_time`` with a fixed step.
 
@@ -124,7 +127,9 @@ def simulate(
     ``checkpoint_interval`` [s of simulated time, a whole multiple of the step] saves a checkpoint that
     often into ``out_dir`` (every FMU must be able to serialize its state). ``resume=True`` continues the
     stopped or killed run in ``out_dir`` from its last checkpoint and appends to its results; the other
-    arguments must be the ones that run was started with (:mod:`master.checkpoint`).
+    arguments must be the ones that run was started with (:mod:`master.checkpoint`). ``realtime`` paces the
+    steps to the wall clock (:mod:`master.timer`); ``catch_up`` then runs the steps after an overrun without
+    waiting until the run is on schedule again (by default the schedule moves instead).
     """
     structure = load_system_structure(system)
     file = str(structure.file)
@@ -210,8 +215,14 @@ def simulate(
         warnings = [*running.warnings, *algorithm.warnings]
         status, error, failure_time, failure_step = "completed", None, None, None
         timer = None
+        realtime_granted = None
         bar = None
         loop_started = time.perf_counter()
+
+        components = {
+            d.name: str(overrides.get(d.name, d.fmu_path or d.fmu_source)) for d in structure.components
+        }
+        machine = platform.platform()  # once: it takes milliseconds, and a summary is written every second
 
         def describe(status: str, loop_wall: float | None = None) -> dict[str, Any]:
             """The summary of the run as it stands (``running``) or as it ended (after ``loop_wall``)."""
@@ -234,10 +245,7 @@ def simulate(
                 "total_wall_time_s": time.perf_counter() - load_started,
                 "realtime_factor": (stepped / loop_wall) if loop_wall > 0 and stepped > 0 else None,
                 "wall_time_per_step_us": (1e6 * loop_wall * step_size / stepped) if stepped > 0 else None,
-                "components": {
-                    d.name: str(overrides.get(d.name, d.fmu_path or d.fmu_source))
-                    for d in structure.components
-                },
+                "components": components,
                 "parameters": texts,
                 "recorded_columns": len(recorder.columns),
                 "recorded_rows": recorder.recorded,
@@ -250,11 +258,11 @@ def simulate(
                 "checkpoint_interval_s": checkpoint_interval,
                 "resumed_at_step": None if checkpoint is None else checkpoint.step,
                 "python": sys.version.split()[0],
-                "machine": platform.platform(),
+                "machine": machine,
             }
             if timer is not None:
-                summary["realtime_overruns"] = timer.overruns
-                summary["realtime_max_lateness_s"] = timer.max_lateness
+                summary.update(timer.report())
+                summary["realtime_granted"] = realtime_granted
             return summary
 
         try:
@@ -272,16 +280,23 @@ def simulate(
                     f"{start_time + steps * step_size:g} s in {steps} steps of {step_size:g} s "
                     f"({coupling}){resumed}"
                 )
-            loop_started = time.perf_counter()
             resumed_time = start_time + first_step * step_size
-            timer = RealTimeTimer(resumed_time, wall_start=loop_started) if realtime else None
             # a signal from here on is taken after the first step: the results then hold t_0 and t_1
             report = None if stream is None else _SummaryUpdates(recorder, stream, describe)
             checkpoints = None
             if checkpoint_every is not None and stream is not None:
                 checkpoints = Checkpointer(running, recorder, stream, options, checkpoint_every)
-            after_step = _after_step_hook(bar, timer, interrupts, report, checkpoints)
-            algorithm.run(recorder, start_time, steps, after_step, first_step, record_every)
+            others = [] if stream is None else [stream.process.pid]
+            pacing = claim_the_processor(others) if realtime else contextlib.nullcontext(None)
+            with pacing as granted:
+                realtime_granted = granted
+                loop_started = time.perf_counter()
+                if realtime:
+                    timer = RealTimeTimer(
+                        resumed_time, wall_start=loop_started, catch_up=catch_up, collect_garbage=True
+                    )
+                after_step = _after_step_hook(bar, timer, interrupts, report, checkpoints)
+                algorithm.run(recorder, start_time, steps, after_step, first_step, record_every)
         except StepFailure as failure:
             status, error = "failed", failure.error
             failure_time, failure_step = failure.time, failure.step
@@ -317,6 +332,7 @@ def simulate(
             error,
             warnings,
             rows_in_memory=recorder.values() if stream is None else None,
+            lateness_histogram=None if timer is None else timer.histogram,
         )
         if out is not None:
             result.files = write_outputs(result, out, plot, interrupts)
@@ -349,6 +365,11 @@ def write_outputs(
         from master.plotting import plot_results
 
         for path in plot_results(result, out):
+            files[path.stem] = path
+        if result.lateness_histogram is not None and result.lateness_histogram.any():
+            from master.plotting import plot_lateness
+
+            path = plot_lateness(result.lateness_histogram, HISTOGRAM_BIN_S, out / "realtime_lateness.png")
             files[path.stem] = path
     if result.status == "completed" and signalled_since_the_run():
         result.status = "interrupted"
@@ -475,16 +496,17 @@ def _after_step_hook(
     report: _SummaryUpdates | None,
     checkpoints: Checkpointer | None,
 ):
+    # what takes time (a checkpoint, a summary) comes before the wait: it uses the step's slack when paced
     def after_step(step: int, simulated_time: float) -> None:
         if checkpoints is not None:
             checkpoints.after_step(step, simulated_time)
         interrupts.check()
-        if timer is not None:
-            timer.wait_until(simulated_time)
         if step % PROGRESS_UPDATE_STEPS == 0:
             if bar is not None:
                 bar.update(PROGRESS_UPDATE_STEPS)
             if report is not None:
                 report()
+        if timer is not None:
+            timer.wait_until(simulated_time)
 
     return after_step

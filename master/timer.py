@@ -1,29 +1,154 @@
-"""Pacing the steps to the wall clock, the way a real-time target runs, and counting overruns."""
+"""Pacing the steps to the wall clock, the way a real-time target runs, and measuring how well it went.
+
+Step ``k`` has its deadline when the simulated time of its end, ``t_(k+1) - t_0``, has passed on the wall
+clock since the loop began. After each step :meth:`RealTimeTimer.wait_until` waits for that deadline: it
+sleeps until :data:`SPIN_S` before it (an operating system sleep ends up to some tens of microseconds
+late), then reads the clock in a loop until the deadline has passed. A step whose results were ready only
+after its deadline is an *overrun*; a real-time target would have missed that deadline.
+
+Lateness of a step: how long after its deadline the master was ready to begin the next step (its results
+ready, or the wait ended); an overrun's lateness is how late its results were. The lateness of every step
+goes into a histogram of 1 us bins (flat memory whatever the run's length), from which
+:meth:`RealTimeTimer.report` gives p50, p99, p99.9 and the maximum.
+
+After an overrun the master does not run steps back to back to catch up: the schedule moves by the
+overrun's lateness (the next step's deadline is one step after the moment the late step was ready), and
+``shift_s`` adds up how far the run fell behind the wall clock. With ``catch_up=True`` the schedule stays
+and the steps after an overrun run without waiting until they are on time again.
+
+:func:`claim_the_processor` takes the standard measures of a real-time loop where the user is allowed:
+the loop's process on one processor of its own (the other processes it names, the results writer, on the
+others), SCHED_FIFO scheduling, and no garbage collection pauses (the objects that exist are frozen out of
+the collector's way, automatic collection is off, and :meth:`RealTimeTimer.wait_until` collects what the
+loop made in the slack of a step, once a second). It says what was granted and gives back what it changed.
+"""
 
 from __future__ import annotations
 
+import gc
+import math
+import os
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import numpy as np
+
+SPIN_S = 2e-4  # [s] the wait's last part, spent reading the clock rather than asleep
+BINS_PER_SECOND = 1_000_000  # the lateness histogram's resolution: 1 us
+HISTOGRAM_BIN_S = 1.0 / BINS_PER_SECOND
+HISTOGRAM_BINS = 100_000  # up to 100 ms; later steps count in the last bin (the maximum is exact)
+COLLECTION_INTERVAL_S = 1.0  # [s] of wall time between garbage collections in the slack
+COLLECTION_SLACK_S = 5e-4  # [s] a collection runs only with at least this much time before the deadline
+FIFO_PRIORITY = 10  # SCHED_FIFO priority asked for (1 to 99; low, so kernel threads still come first)
 
 
 class RealTimeTimer:
-    """Waits until simulated time ``t`` has passed on the wall clock; records steps that finished late.
+    """Waits until simulated time ``t`` has passed on the wall clock; measures each step's lateness."""
 
-    An overrun is a step whose results were ready only after its deadline (the wall time at which the
-    simulated time of its end passed). A real-time target would have missed that deadline.
-    """
-
-    def __init__(self, start_time: float, wall_start: float | None = None) -> None:
+    def __init__(
+        self,
+        start_time: float,
+        wall_start: float | None = None,
+        catch_up: bool = False,
+        collect_garbage: bool = False,
+    ) -> None:
         self.start_time = start_time
         self.wall_start = time.perf_counter() if wall_start is None else wall_start
+        self.catch_up = catch_up
+        self.collect_garbage = collect_garbage
         self.overruns = 0
+        self.steps = 0
         self.max_lateness = 0.0
+        self.shift = 0.0  # [s] how far the schedule moved after overruns
+        self.histogram = np.zeros(HISTOGRAM_BINS, dtype=np.int64)
+        self._next_collection = self.wall_start + COLLECTION_INTERVAL_S
 
     def wait_until(self, simulated_time: float) -> None:
-        deadline = self.wall_start + (simulated_time - self.start_time)
+        deadline = self.wall_start + self.shift + (simulated_time - self.start_time)
         now = time.perf_counter()
-        if now < deadline:
-            time.sleep(deadline - now)
-        else:
-            lateness = now - deadline
+        if now >= deadline:
             self.overruns += 1
-            self.max_lateness = max(self.max_lateness, lateness)
+            if not self.catch_up:
+                self.shift += now - deadline
+        else:
+            if self.collect_garbage and now >= self._next_collection and deadline - now > COLLECTION_SLACK_S:
+                gc.collect()
+                self._next_collection = now + COLLECTION_INTERVAL_S
+                now = time.perf_counter()
+            if deadline - now > SPIN_S:
+                time.sleep(deadline - now - SPIN_S)
+            while now < deadline:
+                now = time.perf_counter()
+        lateness = now - deadline
+        self.steps += 1
+        self.max_lateness = max(self.max_lateness, lateness)
+        self.histogram[min(int(lateness * BINS_PER_SECOND), HISTOGRAM_BINS - 1)] += 1
+
+    def percentiles(self, fractions: list[float]) -> list[float | None]:
+        """The lateness [s] that each fraction of the steps did not exceed (to its bin's upper edge)."""
+        if self.steps == 0:
+            return [None for _ in fractions]
+        counts = np.cumsum(self.histogram)
+        bins = [int(np.searchsorted(counts, math.ceil(f * self.steps))) for f in fractions]
+        return [min((index + 1) / BINS_PER_SECOND, self.max_lateness) for index in bins]
+
+    def report(self) -> dict[str, Any]:
+        """The figures summary.json holds for a paced run."""
+        p50, p99, p999 = self.percentiles([0.5, 0.99, 0.999])
+        return {
+            "realtime_steps": self.steps,
+            "realtime_overruns": self.overruns,
+            "realtime_lateness_p50_s": p50,
+            "realtime_lateness_p99_s": p99,
+            "realtime_lateness_p999_s": p999,
+            "realtime_max_lateness_s": self.max_lateness,
+            "realtime_shift_s": self.shift,
+            "realtime_catch_up": self.catch_up,
+        }
+
+
+@contextmanager
+def claim_the_processor(other_processes: list[int]) -> Iterator[dict[str, Any]]:
+    """Pin this process to a processor of its own, ask for SCHED_FIFO and freeze the garbage collector for
+    the block; yield what was granted (for summary.json) and give it all back afterwards."""
+    granted: dict[str, Any] = {"cpu": None, "scheduler": "SCHED_OTHER", "garbage_collection": None}
+    previous_affinity = _ask(os.sched_getaffinity, 0)
+    previous_policy = _ask(os.sched_getscheduler, 0)
+    previous_parameters = _ask(os.sched_getparam, 0)
+    was_collecting = gc.isenabled()
+    try:
+        if previous_affinity is not None and len(previous_affinity) > 1:
+            cpu = max(previous_affinity)
+            if _ask(os.sched_setaffinity, 0, {cpu}) is not None:
+                granted["cpu"] = cpu
+                for pid in other_processes:
+                    _ask(os.sched_setaffinity, pid, previous_affinity - {cpu})
+        if hasattr(os, "SCHED_FIFO"):
+            if _ask(os.sched_setscheduler, 0, os.SCHED_FIFO, os.sched_param(FIFO_PRIORITY)) is None:
+                granted["scheduler"] = "SCHED_OTHER (SCHED_FIFO not permitted)"
+            else:
+                granted["scheduler"] = f"SCHED_FIFO {FIFO_PRIORITY}"
+        gc.collect()
+        gc.freeze()
+        gc.disable()
+        granted["garbage_collection"] = "frozen, off, collected in the slack once a second"
+        yield granted
+    finally:
+        if was_collecting:
+            gc.enable()
+        gc.unfreeze()
+        if previous_policy is not None and previous_parameters is not None:
+            _ask(os.sched_setscheduler, 0, previous_policy, previous_parameters)
+        if previous_affinity is not None:
+            _ask(os.sched_setaffinity, 0, previous_affinity)
+
+
+def _ask(function, *arguments):
+    """What ``function(*arguments)`` returns (True for None), or None if the operating system refused."""
+    try:
+        answer = function(*arguments)
+    except (OSError, AttributeError, ValueError):
+        return None
+    return True if answer is None else answer

@@ -1,0 +1,84 @@
+"""Real-time pacing: what a paced run reports, what happens after an overrun, what the loop claims and gives
+back. No wall-clock duration is asserted: an overrun is made certain by a deadline long past, and the
+figures of a paced run are checked for their consistency, not their size (benchmarks/durable_runs.py
+measures them)."""
+
+from __future__ import annotations
+
+import gc
+import json
+import os
+import time
+
+import pytest
+
+from master.cli import EXIT_OK
+from master.timer import BINS_PER_SECOND, RealTimeTimer, claim_the_processor
+
+
+def test_a_paced_run_reports_its_lateness_and_gives_the_same_results(example_fmus, run_cli, tmp_path):
+    paced, free = tmp_path / "paced", tmp_path / "free"
+    process = run_cli(
+        "simulate", example_fmus["ssp"], "--stop-time", "0.3", "--realtime", "--plot", "--out", paced
+    )
+    assert process.returncode == EXIT_OK, process.stderr
+    assert run_cli("simulate", example_fmus["ssp"], "--stop-time", "0.3", "--out", free).returncode == EXIT_OK
+    assert (paced / "results.csv").read_bytes() == (free / "results.csv").read_bytes()
+    summary = json.loads((paced / "summary.json").read_text())
+    assert summary["realtime_steps"] == summary["steps"] == 300
+    assert 0 <= summary["realtime_overruns"] <= 300
+    p50, p99, p999 = (summary[f"realtime_lateness_{p}_s"] for p in ("p50", "p99", "p999"))
+    assert 0 <= p50 <= p99 <= p999 <= summary["realtime_max_lateness_s"]
+    assert summary["realtime_shift_s"] >= 0 and summary["realtime_catch_up"] is False
+    granted = summary["realtime_granted"]
+    assert granted["cpu"] is None or granted["cpu"] in os.sched_getaffinity(0)
+    assert granted["scheduler"].startswith("SCHED_")
+    assert granted["garbage_collection"].startswith("frozen")
+    assert (paced / "realtime_lateness.png").stat().st_size > 0
+    assert "real-time lateness" in process.stdout and "real-time measures" in process.stdout
+
+
+def test_after_an_overrun_the_schedule_moves_instead_of_running_steps_back_to_back():
+    """The first deadline lies a second in the past: an overrun for sure. The next deadline is then 0.1 s
+    after the moment the late step was ready, so it is waited for; with catch_up it is still past."""
+    timer = RealTimeTimer(0.0, wall_start=time.perf_counter() - 1.0)
+    timer.wait_until(0.5)
+    assert timer.overruns == 1 and timer.shift >= 0.5 and timer.max_lateness >= 0.5
+    timer.wait_until(0.6)
+    assert timer.overruns == 1 and timer.steps == 2
+
+    catching_up = RealTimeTimer(0.0, wall_start=time.perf_counter() - 1.0, catch_up=True)
+    catching_up.wait_until(0.5)
+    catching_up.wait_until(0.6)
+    assert catching_up.overruns == 2 and catching_up.shift == 0.0
+
+
+def test_the_percentiles_come_from_the_histogram_to_the_bins_upper_edge():
+    timer = RealTimeTimer(0.0)
+    timer.histogram[3] = 990  # 3 to 4 us late
+    timer.histogram[200] = 9
+    timer.histogram[5000] = 1
+    timer.steps, timer.max_lateness = 1000, 5000.4 / BINS_PER_SECOND
+    report = timer.report()
+    assert report["realtime_lateness_p50_s"] == report["realtime_lateness_p99_s"] == 4e-6
+    assert report["realtime_lateness_p999_s"] == 201e-6
+    assert report["realtime_max_lateness_s"] == timer.max_lateness
+    assert RealTimeTimer(0.0).percentiles([0.5]) == [None]
+
+
+@pytest.mark.parametrize("collecting", [True, False])
+def test_claiming_the_processor_gives_everything_back(collecting):
+    affinity, policy, priority = os.sched_getaffinity(0), os.sched_getscheduler(0), os.sched_getparam(0)
+    frozen = gc.get_freeze_count()
+    (gc.enable if collecting else gc.disable)()
+    try:
+        with claim_the_processor([]) as granted:
+            assert not gc.isenabled()
+            if granted["cpu"] is not None:
+                assert os.sched_getaffinity(0) == {granted["cpu"]}
+        assert gc.isenabled() == collecting
+        assert gc.get_freeze_count() == frozen
+        assert os.sched_getaffinity(0) == affinity
+        assert os.sched_getscheduler(0) == policy and os.sched_getparam(0) == priority
+    finally:
+        gc.enable()
