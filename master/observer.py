@@ -4,10 +4,10 @@ A run without an output folder keeps one preallocated row per communication poin
 at 1 ms with 30 columns is 29 MB). A run with an output folder keeps one block of rows only and hands each
 full block, and at least every :data:`FLUSH_INTERVAL_S` of wall time the rows so far, to a writer process
 (:mod:`master.results_writer`) that formats and appends them to ``results.csv``: the memory stays the same
-whatever the run's length, the stepping loop pays about 0.1 us a row, and a run killed by SIGKILL leaves the
-rows up to the last half second. :func:`read_results` reads such a file back, also one whose last line a kill
-cut short. ``summary.json`` and the other files are written to a temporary name in the same folder and
-renamed, which is atomic on POSIX file systems.
+whatever the run's length, the stepping loop pays for a copy of each block (about 0.1 us a row), and a run
+killed by SIGKILL leaves the rows up to the last half second. :func:`read_results` reads such a file back,
+also one whose last line a kill cut short. ``summary.json`` and the other files are written to a temporary
+name in the same folder and renamed, which is atomic on POSIX file systems.
 """
 
 from __future__ import annotations
@@ -61,6 +61,10 @@ class ResultStream:
     ``start`` is ``None`` to write ``results`` afresh (its header first), or the number of bytes of an
     existing file to keep and append after (a resumed run). A second run writing into the same file is
     refused (the writer holds a lock on it) with a :class:`MasterError` naming the file.
+
+    A send never waits while the writer lags by less than :data:`BACKLOG_BYTES` (a busy machine can keep it
+    off the processor for a while): what the pipe cannot take yet waits in a backlog that :meth:`pump` and
+    the next sends move on. So the memory stays bounded and the writer's jitter does not hold up the loop.
     """
 
     def __init__(
@@ -100,7 +104,8 @@ class ResultStream:
             raise MasterError(answer or "the results writer did not start", file=str(self.results))
         os.set_blocking(self._pipe, False)
         if start is None:
-            self._send_raw(csv_header(c.label for c in columns).encode("utf-8"), results_writer.TEXT)
+            header = results_writer.csv_header(c.label for c in columns)
+            self._send_raw(header.encode("utf-8"), results_writer.TEXT)
 
     def _send_raw(self, payload: bytes, kind: bytes = results_writer.ROWS) -> None:
         message = results_writer.MESSAGE_HEADER.pack(kind, len(payload)) + payload
@@ -284,11 +289,6 @@ def read_results(path: str | Path) -> ResultsFile:
             f"the rows have {values.shape[1]} values, the header {len(labels)} names", file=str(path)
         )
     return ResultsFile(labels, values, torn_line_ignored=bool(rest))
-
-
-def csv_header(labels: Iterable[str]) -> str:
-    """The header line of an FMI cross-check CSV: every name quoted, ``time`` first."""
-    return results_writer.csv_header(labels)
 
 
 def _json_text(content: dict[str, Any]) -> str:

@@ -13,8 +13,10 @@ It is started as ``python -I -S results_writer.py RESULTS SUMMARY WIDTH INTEGER_
 standard library only, so it starts in a few tens of milliseconds and does not depend on the master's
 environment. ``START`` is ``new`` (write the file afresh) or a byte offset (keep that many bytes of an
 existing file and append after them: a resumed run). While it runs it holds an exclusive ``flock`` on
-``results.csv``, so that no second run writes into the same file. It ignores SIGINT and SIGTERM: the master
-takes those between steps and then closes the pipe, which ends this process after the last rows.
+``results.csv``, so that no second run writes into the same file. It ignores SIGINT, SIGTERM and SIGHUP (a
+terminal sends them to the whole process group): the master takes the first two between steps and then
+closes the pipe, and a master that dies of any signal closes it too, which ends this process after the
+last rows.
 
 Messages on stdin: a kind byte and a payload length (:data:`MESSAGE_HEADER`), then the payload.
 ``R`` rows: ``WIDTH`` native float64 values per row; ``T`` text to append as it is (the header line);
@@ -122,12 +124,12 @@ def open_locked(path: str, start: str) -> int:
 
 def run(results: str, summary: str, width: int, integer_columns: list[int], start: str) -> int:
     """Serve the messages on stdin until its end; the exit code."""
-    for number in (signal.SIGINT, signal.SIGTERM):
+    for number in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):  # the master decides; EOF ends this
         signal.signal(number, signal.SIG_IGN)
     try:
         handle = open_locked(results, start)
     except (OSError, RuntimeError, ValueError) as error:
-        print(f"cannot write {results}: {error}", flush=True)
+        print(f"cannot write there: {error}", flush=True)
         return 1
     print("ready", flush=True)
     source = sys.stdin.buffer

@@ -86,7 +86,7 @@ def kill_when_rows(arguments: list[object], out: Path, rows: int) -> None:
     assert process.returncode == -signal.SIGKILL  # it was killed, it did not end by itself
 
 
-@pytest.mark.parametrize("seed", [1])
+@pytest.mark.parametrize("seed", [1, 2])
 def test_a_run_killed_at_a_random_row_and_resumed_is_bit_identical(crane_system, tmp_path, seed):
     reference = tmp_path / "uninterrupted"
     completed = run_master(crane_system, "--stop-time", STOP_TIME, "--out", reference)

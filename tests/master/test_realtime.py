@@ -39,17 +39,17 @@ def test_a_paced_run_reports_its_lateness_and_gives_the_same_results(example_fmu
 
 
 def test_after_an_overrun_the_schedule_moves_instead_of_running_steps_back_to_back():
-    """The first deadline lies a second in the past: an overrun for sure. The next deadline is then 0.1 s
+    """The first deadline lies half a second in the past: an overrun for sure. The next one is then 0.5 s
     after the moment the late step was ready, so it is waited for; with catch_up it is still past."""
     timer = RealTimeTimer(0.0, wall_start=time.perf_counter() - 1.0)
     timer.wait_until(0.5)
     assert timer.overruns == 1 and timer.shift >= 0.5 and timer.max_lateness >= 0.5
-    timer.wait_until(0.6)
+    timer.wait_until(1.0)
     assert timer.overruns == 1 and timer.steps == 2
 
-    catching_up = RealTimeTimer(0.0, wall_start=time.perf_counter() - 1.0, catch_up=True)
+    catching_up = RealTimeTimer(0.0, wall_start=time.perf_counter() - 2.0, catch_up=True)
     catching_up.wait_until(0.5)
-    catching_up.wait_until(0.6)
+    catching_up.wait_until(1.0)
     assert catching_up.overruns == 2 and catching_up.shift == 0.0
 
 
