@@ -165,6 +165,12 @@ def build_parser_and_handlers() -> tuple[argparse.ArgumentParser, dict[str, Hand
         "--log", action="store_true", help="print the FMUs' warnings and errors as they come"
     )
     simulate.add_argument(
+        "--format",
+        choices=("csv", "parquet"),
+        default=None,
+        help="csv (default): results.csv; parquet: also results.parquet (typed columns, pyarrow) beside it",
+    )
+    simulate.add_argument(
         "--checkpoint-interval",
         type=float,
         default=None,
@@ -234,6 +240,7 @@ def run_simulate(arguments: argparse.Namespace) -> int:
         "record": arguments.record,
         "checkpoint_interval": arguments.checkpoint_interval,
         "output_interval": arguments.output_interval,
+        "results_format": arguments.format,
     }
     out = Path(arguments.out or "out")
     if arguments.resume is not None:
@@ -261,6 +268,7 @@ def run_simulate(arguments: argparse.Namespace) -> int:
         checkpoint_interval=options["checkpoint_interval"],
         resume=arguments.resume is not None,
         output_interval=options["output_interval"],
+        results_format=options["results_format"] or "csv",
     )
     print_table(summary_rows(result.summary, result.files))
     return finish(result)
@@ -283,6 +291,7 @@ def _options_of_the_resumed_run(folder: Path, given: dict) -> dict:
         "record": "record",
         "checkpoint_interval": "checkpoint_interval_s",
         "output_interval": "output_interval_s",
+        "results_format": "results_format",
     }
     return {key: saved.get(names[key]) if value is None else value for key, value in given.items()}
 

@@ -59,8 +59,9 @@ class ResultStream:
     """The master's end of the pipe to a writer process (:mod:`master.results_writer`).
 
     ``start`` is ``None`` to write ``results`` afresh (its header first), or the number of bytes of an
-    existing file to keep and append after (a resumed run). A second run writing into the same file is
-    refused (the writer holds a lock on it) with a :class:`MasterError` naming the file.
+    existing file to keep and append after (a resumed run). With ``parquet``, the writer also writes that
+    results.parquet (:class:`master.results_writer.ParquetResults`). A second run writing into the same
+    file is refused (the writer holds a lock on it) with a :class:`MasterError` naming the file.
 
     A send never waits while the writer lags by less than :data:`BACKLOG_BYTES` (a busy machine can keep it
     off the processor for a while): what the pipe cannot take yet waits in a backlog that :meth:`pump` and
@@ -68,21 +69,30 @@ class ResultStream:
     """
 
     def __init__(
-        self, results: Path, summary: Path, columns: list[Column], start: int | None = None
+        self,
+        results: Path,
+        summary: Path,
+        columns: list[Column],
+        start: int | None = None,
+        parquet: Path | None = None,
     ) -> None:
         self.results = Path(results)
         self.width = len(columns) + 1
-        integer_columns = [i + 1 for i, c in enumerate(columns) if c.type_name != "Real"]
+        layout = {
+            "labels": ["time", *(c.label for c in columns)],
+            "types": ["Real", *(c.type_name for c in columns)],
+            "parquet": None if parquet is None else str(parquet),
+        }
+        standard_library_only = [] if parquet is not None else ["-S"]  # pyarrow is in site-packages
         self.process = subprocess.Popen(
             [
                 sys.executable,
                 "-I",
-                "-S",
+                *standard_library_only,
                 results_writer.__file__,
                 str(self.results),
                 str(summary),
-                str(self.width),
-                json.dumps(integer_columns),
+                json.dumps(layout),
                 "new" if start is None else str(start),
             ],
             stdin=subprocess.PIPE,

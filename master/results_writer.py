@@ -9,10 +9,12 @@ master killed by SIGKILL loses only the rows it had not handed over yet (at most
 :data:`master.observer.FLUSH_INTERVAL_S` of wall time): this process reads to the end of the pipe, writes
 every whole block and exits.
 
-It is started as ``python -I -S results_writer.py RESULTS SUMMARY WIDTH INTEGER_COLUMNS START`` and uses the
-standard library only, so it starts in a few tens of milliseconds and does not depend on the master's
-environment. ``START`` is ``new`` (write the file afresh) or a byte offset (keep that many bytes of an
-existing file and append after them: a resumed run). While it runs it holds an exclusive ``flock`` on
+It is started as ``python -I -S results_writer.py RESULTS SUMMARY LAYOUT START`` (``LAYOUT``: JSON of the
+columns' labels and FMI types) and uses the standard library only, so it starts in a few tens of
+milliseconds and does not depend on the master's environment; with ``results.parquet`` asked for
+(:class:`ParquetResults`, ``"parquet"`` in ``LAYOUT``) it is started without ``-S`` and uses pyarrow.
+``START`` is ``new`` (write the file afresh) or a byte offset (keep that many bytes of an existing file and
+append after them: a resumed run). While it runs it holds an exclusive ``flock`` on
 ``results.csv``, so that no second run writes into the same file. It ignores SIGINT, SIGTERM and SIGHUP (a
 terminal sends them to the whole process group): the master takes the first two between steps and then
 closes the pipe, and a master that dies of any signal closes it too, which ends this process after the
@@ -122,8 +124,88 @@ def open_locked(path: str, start: str) -> int:
     return handle
 
 
-def run(results: str, summary: str, width: int, integer_columns: list[int], start: str) -> int:
-    """Serve the messages on stdin until its end; the exit code."""
+ROW_GROUP_ROWS = 65536  # rows of a Parquet row group, counted from the run's first row
+
+
+class ParquetResults:
+    """``results.parquet`` beside results.csv: the same rows in typed columns (Real float64, Integer int64,
+    Boolean bool), in row groups of :data:`ROW_GROUP_ROWS` rows counted from the run's first row.
+
+    Parquet writes its footer, which a reader needs, only at the end: the rows go to ``.NAME.partial``,
+    which is renamed when this process ends. A master killed outright still gets its results.parquet (this
+    process reads the pipe to its end, then closes the file); if this process is killed too, only the
+    partial file is left and results.csv is the record. A resumed run first reads the rows results.csv
+    keeps, so its results.parquet holds every row, in the same row groups as a run never stopped.
+    Needs pyarrow (imported here only: the CSV alone needs nothing beyond the standard library).
+    """
+
+    def __init__(self, path: str, labels: list[str], types: list[str], kept_rows_from: str | None) -> None:
+        import pyarrow
+        import pyarrow.csv
+        import pyarrow.parquet
+
+        self.pyarrow = pyarrow
+        self.path = path
+        folder, name = os.path.split(path)
+        self.partial = os.path.join(folder, f".{name}.partial")
+        kinds = {"Real": pyarrow.float64(), "Integer": pyarrow.int64(), "Boolean": pyarrow.bool_()}
+        self.types = types
+        fields = [(label, kinds[kind]) for label, kind in zip(labels, types, strict=True)]
+        self.schema = pyarrow.schema(fields)
+        self.writer = pyarrow.parquet.ParquetWriter(self.partial, self.schema)
+        self.pending: list = []  # tables not yet written
+        self.pending_rows = 0
+        self.written_rows = 0
+        if kept_rows_from is not None:
+            options = pyarrow.csv.ConvertOptions(
+                column_types=self.schema, true_values=["1"], false_values=["0"]
+            )
+            self.add(pyarrow.csv.read_csv(kept_rows_from, convert_options=options))
+
+    def add_rows(self, values: list[float]) -> None:
+        width = len(self.types)
+        columns = []
+        for index, kind in enumerate(self.types):
+            column = values[index::width]
+            if kind == "Integer":
+                column = [int(value) for value in column]
+            elif kind == "Boolean":
+                column = [value != 0 for value in column]
+            columns.append(column)
+        self.add(self.pyarrow.table(columns, schema=self.schema))
+
+    def add(self, table) -> None:
+        """Queue ``table``'s rows; write every row group they complete."""
+        self.pending.append(table)
+        self.pending_rows += table.num_rows
+        while self.written_rows + self.pending_rows >= self._next_boundary():
+            rows = self.pyarrow.concat_tables(self.pending)
+            take = self._next_boundary() - self.written_rows
+            self.writer.write_table(rows.slice(0, take), row_group_size=ROW_GROUP_ROWS)
+            self.written_rows += take
+            rest = rows.slice(take)
+            self.pending, self.pending_rows = ([rest] if rest.num_rows else []), rest.num_rows
+
+    def _next_boundary(self) -> int:
+        return (self.written_rows // ROW_GROUP_ROWS + 1) * ROW_GROUP_ROWS
+
+    def close(self) -> None:
+        if self.pending_rows:
+            rows = self.pyarrow.concat_tables(self.pending)
+            self.writer.write_table(rows, row_group_size=ROW_GROUP_ROWS)
+        self.writer.close()
+        os.replace(self.partial, self.path)
+
+
+def run(results: str, summary: str, layout: dict, start: str) -> int:
+    """Serve the messages on stdin until its end; the exit code.
+
+    ``layout``: ``types`` (the FMI type of each column, ``time`` first), ``labels`` and ``parquet`` (the
+    path of results.parquet to write beside results.csv, or None).
+    """
+    types = layout["types"]
+    width = len(types)
+    integer_columns = [index for index, kind in enumerate(types) if kind != "Real"]
     for number in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):  # the master decides; EOF ends this
         signal.signal(number, signal.SIG_IGN)
     try:
@@ -131,6 +213,15 @@ def run(results: str, summary: str, width: int, integer_columns: list[int], star
     except (OSError, RuntimeError, ValueError) as error:
         print(f"cannot write there: {error}", flush=True)
         return 1
+    parquet = None
+    if layout.get("parquet"):
+        try:
+            kept = None if start == "new" else results
+            parquet = ParquetResults(layout["parquet"], layout["labels"], types, kept)
+        except Exception as error:  # pyarrow's errors have no common base class
+            os.close(handle)
+            print(f"cannot write {layout['parquet']}: {error}", flush=True)
+            return 1
     print("ready", flush=True)
     source = sys.stdin.buffer
     written = os.lseek(handle, 0, os.SEEK_CUR)
@@ -145,13 +236,15 @@ def run(results: str, summary: str, width: int, integer_columns: list[int], star
             if payload is None:
                 break
             if kind == ROWS:
-                text = format_rows(memoryview(payload).cast("d").tolist(), width, integer_columns)
-                data = text.encode("utf-8")
+                values = memoryview(payload).cast("d").tolist()
+                data = format_rows(values, width, integer_columns).encode("utf-8")
                 _write_all(handle, data)
                 written += len(data)
                 if time.monotonic() - synced_at >= SYNC_INTERVAL_S:
                     os.fsync(handle)
                     synced_at = time.monotonic()
+                if parquet is not None:
+                    parquet.add_rows(values)
             elif kind == TEXT:
                 _write_all(handle, payload)
                 written += len(payload)
@@ -165,7 +258,9 @@ def run(results: str, summary: str, width: int, integer_columns: list[int], star
             else:
                 raise ValueError(f"unknown message kind {kind!r}")
         os.fsync(handle)
-    except (OSError, ValueError) as error:
+        if parquet is not None:
+            parquet.close()
+    except Exception as error:  # OSError, ValueError, pyarrow's errors: said on stderr, the master reports it
         print(f"cannot write {results}: {error}", file=sys.stderr, flush=True)
         return 1
     finally:
@@ -174,5 +269,5 @@ def run(results: str, summary: str, width: int, integer_columns: list[int], star
 
 
 if __name__ == "__main__":
-    results_path, summary_path, width_text, integers_text, start_text = sys.argv[1:6]
-    sys.exit(run(results_path, summary_path, int(width_text), json.loads(integers_text), start_text))
+    results_path, summary_path, layout_text, start_text = sys.argv[1:5]
+    sys.exit(run(results_path, summary_path, json.loads(layout_text), start_text))

@@ -15,6 +15,7 @@ half a second before the kill and a summary that still says ``running``. Every F
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import json
 import math
 import os
@@ -55,6 +56,7 @@ from master.system_structure import load_system_structure
 from master.timer import HISTOGRAM_BIN_S, RealTimeTimer, claim_the_processor
 
 PROGRESS_UPDATE_STEPS = 250
+RESULT_FORMATS = ("csv", "parquet")  # parquet: results.parquet beside results.csv
 SUMMARY_INTERVAL_S = 1.0  # [s] of wall time between rewrites of a running run's summary.json
 
 
@@ -112,6 +114,7 @@ def simulate(
     resume: bool = False,
     output_interval: float | None = None,
     catch_up: bool = False,
+    results_format: str = "csv",
 ) -> SimulationResult:
     """Run ``system`` (an .ssp or .ssd file) from ``start_time`` to ``stop_time`` with a fixed step.
 
@@ -130,6 +133,8 @@ def simulate(
     arguments must be the ones that run was started with (:mod:`master.checkpoint`). ``realtime`` paces the
     steps to the wall clock (:mod:`master.timer`); ``catch_up`` then runs the steps after an overrun without
     waiting until the run is on schedule again (by default the schedule moves instead).
+    ``results_format="parquet"`` also writes ``results.parquet`` (typed columns, through pyarrow) beside
+    results.csv when the run ends.
     """
     structure = load_system_structure(system)
     file = str(structure.file)
@@ -153,6 +158,12 @@ def simulate(
         _check_output_folder(out)
     texts = {key: _as_text(value) for key, value in (parameters or {}).items()}
     overrides = {key: Path(value) for key, value in (fmu or {}).items()}
+    if results_format not in RESULT_FORMATS:
+        raise MasterError(
+            f"unknown results format {results_format!r}; choose one of {', '.join(RESULT_FORMATS)}", file=file
+        )
+    if results_format == "parquet" and importlib.util.find_spec("pyarrow") is None:
+        raise MasterError("--format parquet needs pyarrow (pip install pyarrow)", file=file)
     record_every = 1
     if output_interval is not None:
         record_every = steps_per_interval(output_interval, step_size, "--output-interval", file)
@@ -173,6 +184,7 @@ def simulate(
         "record": record,
         "checkpoint_interval_s": checkpoint_interval,
         "output_interval_s": output_interval,
+        "results_format": results_format,
     }
     checkpoint = None
     if resume:
@@ -205,6 +217,7 @@ def simulate(
                     out / "summary.json",
                     running.columns,
                     start=None if checkpoint is None else checkpoint.results_bytes,
+                    parquet=out / "results.parquet" if results_format == "parquet" else None,
                 )
                 recorder = Recorder(running.columns, steps + 1, stream)
                 if checkpoint is not None:
@@ -250,6 +263,7 @@ def simulate(
                 "recorded_columns": len(recorder.columns),
                 "recorded_rows": recorder.recorded,
                 "output_interval_s": step_size * record_every,
+                "results_format": results_format,
                 "warnings": warnings,
                 "error": None if error is None else error.as_dict(),
                 "failed_at_time_s": failure_time,
@@ -360,6 +374,8 @@ def write_outputs(
 
     out.mkdir(parents=True, exist_ok=True)
     files = {"results": out / "results.csv", "summary": out / "summary.json"}
+    if (out / "results.parquet").is_file() and result.summary.get("results_format") == "parquet":
+        files["parquet"] = out / "results.parquet"
     result.files = files
     if plot and result.summary["steps"] > 0 and not signalled_since_the_run():
         from master.plotting import plot_results

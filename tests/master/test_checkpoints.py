@@ -86,15 +86,19 @@ def kill_when_rows(arguments: list[object], out: Path, rows: int) -> None:
     assert process.returncode == -signal.SIGKILL  # it was killed, it did not end by itself
 
 
-@pytest.mark.parametrize("seed", [1, 2])
-def test_a_run_killed_at_a_random_row_and_resumed_is_bit_identical(crane_system, tmp_path, seed):
+@pytest.mark.parametrize(("seed", "results_format"), [(1, "csv"), (2, "parquet")])
+def test_a_run_killed_at_a_random_row_and_resumed_is_bit_identical(
+    crane_system, tmp_path, seed, results_format
+):
+    """With ``--format parquet`` the results.parquet of the resumed run is bit-identical too."""
     reference = tmp_path / "uninterrupted"
-    completed = run_master(crane_system, "--stop-time", STOP_TIME, "--out", reference)
+    options = ["--stop-time", STOP_TIME, "--format", results_format]
+    completed = run_master(crane_system, *options, "--out", reference)
     assert completed.returncode == EXIT_OK, completed.stderr
 
     out = tmp_path / "killed"
     kill_row = random.Random(seed).randrange(1500, 6000)
-    arguments = [crane_system, "--stop-time", STOP_TIME, "--checkpoint-interval", 0.5, "--out", out]
+    arguments = [crane_system, *options, "--checkpoint-interval", 0.5, "--out", out]
     kill_when_rows([*arguments, "--realtime"], out, kill_row)
     wait_until_no_writer(out / "results.csv")
     summary = json.loads((out / "summary.json").read_text())
@@ -109,6 +113,8 @@ def test_a_run_killed_at_a_random_row_and_resumed_is_bit_identical(crane_system,
     assert resumed.returncode == EXIT_OK, resumed.stderr
     assert f"resumed at t = {checkpoint.time:g} s" in resumed.stderr
     assert digest(out / "results.csv") == digest(reference / "results.csv")
+    if results_format == "parquet":
+        assert digest(out / "results.parquet") == digest(reference / "results.parquet")
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "completed" and summary["steps"] == round(STOP_TIME / STEP)
     assert summary["resumed_at_step"] == checkpoint.step
