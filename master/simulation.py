@@ -377,22 +377,31 @@ def write_outputs(
     if (out / "results.parquet").is_file() and result.summary.get("results_format") == "parquet":
         files["parquet"] = out / "results.parquet"
     result.files = files
-    if plot and result.summary["steps"] > 0 and not signalled_since_the_run():
-        from master.plotting import plot_results
+    try:
+        if plot and result.summary["steps"] > 0 and not signalled_since_the_run():
+            from master.plotting import plot_lateness, plot_results
 
-        for path in plot_results(result, out):
-            files[path.stem] = path
-        if result.lateness_histogram is not None and result.lateness_histogram.any():
-            from master.plotting import plot_lateness
-
-            path = plot_lateness(result.lateness_histogram, HISTOGRAM_BIN_S, out / "realtime_lateness.png")
-            files[path.stem] = path
+            for path in plot_results(result, out):
+                files[path.stem] = path
+            if result.lateness_histogram is not None and result.lateness_histogram.any():
+                figure = out / "realtime_lateness.png"
+                path = plot_lateness(result.lateness_histogram, HISTOGRAM_BIN_S, figure)
+                files[path.stem] = path
+    except OSError as problem:  # a full disk, say: the results and the summary matter more
+        result.warnings.append(f"{out}: the figures were not written: {problem}")
     if result.status == "completed" and signalled_since_the_run():
         result.status = "interrupted"
         result.summary.update(
             status="interrupted", interrupted_by=interrupts.received, interrupted_while="writing the results"
         )
-    write_json(files["summary"], result.summary)
+    try:
+        write_json(files["summary"], result.summary)
+    except OSError as problem:
+        failure = MasterError(f"cannot write the summary: {problem}", file=str(files["summary"]))
+        if result.error is None:
+            result.status, result.error = "failed", failure
+        else:
+            result.warnings.append(str(failure))
     return files
 
 
