@@ -12,13 +12,10 @@ FMUs, so it ends with ``os._exit`` and pytest's own exit status, after pytest ha
 
 from __future__ import annotations
 
-import contextlib
-import fcntl
 import importlib.util
 import os
 import subprocess
 import sys
-from collections.abc import Iterator
 from pathlib import Path
 from types import ModuleType
 
@@ -28,6 +25,8 @@ import pytest
 # then already be the installed package: a Python FMU loaded first would make ``import pythonfmu`` find the
 # copy in its resources, which cannot build.
 import pythonfmu.builder  # noqa: F401  (imported at collection, before any test runs)
+
+from tests.shared_run import exclusive_lock, run_folder
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -48,24 +47,6 @@ def load_build_script() -> ModuleType:
 @pytest.fixture(scope="session")
 def build_script() -> ModuleType:
     return load_build_script()
-
-
-def run_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The temporary folder of this test run that every worker process shares (pytest's own basetemp
-    without xdist; with it, the parent of the workers' basetemps)."""
-    basetemp = tmp_path_factory.getbasetemp()
-    return basetemp.parent if os.environ.get("PYTEST_XDIST_WORKER") else basetemp
-
-
-@contextlib.contextmanager
-def exclusive_lock(path: Path) -> Iterator[None]:
-    """Hold an exclusive lock on the file ``path`` (created if missing) across processes."""
-    with open(path, "a") as handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 @pytest.fixture(scope="session")
