@@ -4,6 +4,7 @@
     python benchmarks/durable_runs.py memory [--short 600] [--long 3600]  peak memory of two run lengths
     python benchmarks/durable_runs.py realtime [--seconds 30] [--rounds 1] [--source DIR]
                                                                         --realtime lateness and overruns
+    python benchmarks/durable_runs.py floor [--seconds 60]               the machine's own stalls
 
 Each prints its figures (docs/performance.md, "Durable runs", quotes them). ``loop`` steps the crane system
 (build/crane.ssp, built by build.py) in this process, once recording into memory and once streaming to a
@@ -140,6 +141,44 @@ def realtime(arguments: argparse.Namespace) -> None:
         )
 
 
+def stall_floor(arguments: argparse.Namespace) -> None:
+    """How often the machine itself stops a process that wants nothing but the CPU: a loop that only reads
+    the clock, pinned to one processor, at SCHED_FIFO where allowed, without garbage collection, counts the
+    gaps between two readings. A gap longer than a step's slack is an overrun no master can avoid; on a
+    virtual machine the gaps are the hypervisor's (the steal time of /proc/stat)."""
+    import gc
+
+    thresholds_s = (1e-4, 5e-4, 1e-3, 5e-3)
+    processor = max(os.sched_getaffinity(0))
+    os.sched_setaffinity(0, {processor})
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
+        scheduler = "SCHED_FIFO 10"
+    except (PermissionError, OSError):
+        scheduler = "normal (SCHED_FIFO refused)"
+    gc.disable()
+    clock = time.perf_counter_ns
+    counts = [0] * len(thresholds_s)
+    limits = [round(threshold * 1e9) for threshold in thresholds_s]
+    worst = 0
+    last = clock()
+    end = last + round(arguments.seconds * 1e9)
+    while last < end:
+        now = clock()
+        gap = now - last
+        last = now
+        if gap > limits[0]:
+            worst = max(worst, gap)
+            for k, limit in enumerate(limits):
+                counts[k] += gap > limit
+    gc.enable()
+    print(
+        f"{arguments.seconds:g} s on CPU {processor}, {scheduler}: "
+        + ", ".join(f"gaps > {1e3 * t:g} ms {n}" for t, n in zip(thresholds_s, counts, strict=True))
+        + f", longest {worst / 1e6:.2f} ms"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     commands = parser.add_subparsers(dest="command", required=True)
@@ -153,8 +192,10 @@ def main() -> None:
     command.add_argument("--seconds", type=float, default=30.0)
     command.add_argument("--rounds", type=int, default=1)
     command.add_argument("--source", default=str(ROOT), help="the source tree of the master to run")
+    command = commands.add_parser("floor")
+    command.add_argument("--seconds", type=float, default=60.0)
     arguments = parser.parse_args()
-    {"loop": loop, "memory": memory, "realtime": realtime}[arguments.command](arguments)
+    {"loop": loop, "memory": memory, "realtime": realtime, "floor": stall_floor}[arguments.command](arguments)
     sys.stdout.flush()
     os._exit(0)  # pythonfmu 0.7 can abort the interpreter's exit-time cleanup (docs/master.md)
 
