@@ -10,8 +10,6 @@ of variables for long loops.
 from __future__ import annotations
 
 import ctypes
-import shutil
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -26,31 +24,18 @@ from fmpy.fmi2 import (
     fmi2StepFinishedTYPE,
 )
 
+from master.fmu_cache import unpack_fmu
+
 FMI_OK, FMI_WARNING, FMI_DISCARD, FMI_ERROR, FMI_FATAL = 0, 1, 2, 3, 4
 _LIBC = ctypes.CDLL(None)
 _C_TYPES = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int}
 
 
-def unpack_once(fmu: Path, folder: Path) -> Path:
-    """Unpack ``fmu`` into ``folder`` unless it is there already, and return ``folder``.
-
-    The unpack goes to a temporary sibling that is renamed into place, so that test processes running in
-    parallel never load half a folder, and an existing folder (with the numba cache its FMU wrote) is kept.
-    """
-    if (folder / "modelDescription.xml").is_file():
-        return folder
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{folder.name}-", dir=folder.parent))
-    try:
-        extract(str(fmu), unzipdir=str(staging))
-        try:
-            staging.rename(folder)
-        except OSError:
-            if not (folder / "modelDescription.xml").is_file():  # not another process that came first
-                raise
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
-    return folder
+def unpacked_folder(fmu: Path) -> Path:
+    """The folder the master unpacks ``fmu`` into (master.fmu_cache: ``$CRANE_COSIM_CACHE/fmus/<hash>``,
+    atomically, once): the tests that load an FMU themselves share it, and so its compiled numba kernels,
+    with every master run of the same FMU, the project build's cross-check recording among them."""
+    return unpack_fmu(fmu.read_bytes(), str(fmu))
 
 
 class FmuInstance:

@@ -9,11 +9,11 @@ import math
 from pathlib import Path
 
 import pytest
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from crane_controller.supervisor import ControllerSettings, Measurements, Supervisor
-from tests.fmi_host import FmuInstance
+from tests.fmi_host import FmuInstance, unpacked_folder
 
 ROOT = Path(__file__).resolve().parents[2]
 INPUTS = ["boom_angle", "pressure_A", "pressure_B", "pressure_pump_A", "pressure_accumulator", "motor_speed"]
@@ -37,8 +37,8 @@ def controller_fmu(crane_fmu) -> Path:
 
 
 @pytest.fixture(scope="module")
-def unzipped(controller_fmu, tmp_path_factory) -> str:
-    return extract(str(controller_fmu), unzipdir=str(tmp_path_factory.mktemp("controller-unzipped")))
+def unzipped(controller_fmu) -> str:
+    return str(unpacked_folder(controller_fmu))
 
 
 class Controller(FmuInstance):

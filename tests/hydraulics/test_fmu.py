@@ -7,9 +7,7 @@ by its content, so that its numba kernels compile once (about 30 s) and load fro
 
 from __future__ import annotations
 
-import hashlib
 import math
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +18,7 @@ from fmpy.validation import validate_fmu
 from crane_hydraulics import OUTPUT_NAMES, HydraulicsModel
 from crane_hydraulics.equilibrium import equilibrium_state
 from crane_hydraulics.parameters import parameter_array
-from tests.fmi_host import FMI_DISCARD, FMI_OK, FmuInstance, unpack_once
+from tests.fmi_host import FMI_DISCARD, FMI_OK, FmuInstance, unpacked_folder
 
 ROOT = Path(__file__).resolve().parents[2]
 RPM = 2 * math.pi / 60
@@ -44,13 +42,7 @@ def hydraulics_fmu(crane_fmu) -> Path:
 
 @pytest.fixture(scope="module")
 def unzipped(hydraulics_fmu) -> str:
-    digest = hashlib.sha256(hydraulics_fmu.read_bytes()).hexdigest()[:16]
-    cache = ROOT / "build" / "test-cache"
-    folder = cache / f"hydraulics-{digest}"
-    for stale in cache.glob("hydraulics-*"):  # unpacked copies of earlier builds
-        if stale != folder:
-            shutil.rmtree(stale, ignore_errors=True)
-    return str(unpack_once(hydraulics_fmu, folder))
+    return str(unpacked_folder(hydraulics_fmu))
 
 
 @pytest.fixture

@@ -12,12 +12,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
 from crane_mechanics import BoomParameters, boom_dynamics, static_cylinder_force, static_spring_angle
-from tests.fmi_host import FmuInstance
+from tests.fmi_host import FmuInstance, unpacked_folder
 from tests.mechanics.ballast import extra_holding_force, measured_holding_force
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -38,8 +38,8 @@ def mechanics_fmu(crane_fmu) -> Path:
 
 
 @pytest.fixture(scope="module")
-def unzipped(mechanics_fmu, tmp_path_factory) -> str:
-    return extract(str(mechanics_fmu), unzipdir=str(tmp_path_factory.mktemp("mechanics-unzipped")))
+def unzipped(mechanics_fmu) -> str:
+    return str(unpacked_folder(mechanics_fmu))
 
 
 class Mechanics(FmuInstance):

@@ -8,10 +8,8 @@ fixture the FMU tests use is named ``robust_*`` (the master's tests of this fold
 
 from __future__ import annotations
 
-import hashlib
 import importlib.util
 import math
-import shutil
 import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -27,7 +25,7 @@ from tests.fmi_host import (
     FMI_WARNING,
     Port,
     RobustFmu,
-    unpack_once,
+    unpacked_folder,
 )
 
 __all__ = ["FMI_DISCARD", "FMI_ERROR", "FMI_FATAL", "FMI_OK", "FMI_WARNING", "Port", "RobustFmu"]
@@ -36,22 +34,6 @@ ROOT = Path(__file__).resolve().parents[2]
 CRANE_FMU_NAMES = ("controller", "hydraulics", "mechanics")
 STEP = 1e-3
 RPM = 2 * math.pi / 60
-
-
-def _unpacked_folder(fmu: Path, name: str) -> Path:
-    """A fixed folder per FMU content in build/test-cache, so that numba's cache inside it stays warm.
-
-    The hydraulics use the folder of tests/hydraulics/test_fmu.py (same name, same content: one compile).
-    """
-    digest = hashlib.sha256(fmu.read_bytes()).hexdigest()[:16]
-    cache = ROOT / "build" / "test-cache"
-    prefix = "hydraulics" if name == "hydraulics" else f"robustness-{name}"
-    folder = cache / f"{prefix}-{digest}"
-    if name != "hydraulics":
-        for stale in cache.glob(f"{prefix}-*"):
-            if stale != folder:
-                shutil.rmtree(stale, ignore_errors=True)
-    return unpack_once(fmu, folder)
 
 
 @pytest.fixture(scope="session")
@@ -66,7 +48,7 @@ def robust_unzipped(robust_fmu_files: dict[str, Path]) -> Iterator[dict[str, Pat
     """The unpacked folder of each FMU. One idle instance of each stays open for the session: freeing the
     last instance unloads the FMU's library, and loading it again costs 0.2 s (a new instance of a loaded
     library: 15 ms)."""
-    folders = {name: _unpacked_folder(path, name) for name, path in robust_fmu_files.items()}
+    folders = {name: unpacked_folder(path) for name, path in robust_fmu_files.items()}
     keepers = [RobustFmu(robust_fmu_files[name], folders[name], f"{name}-idle") for name in folders]
     yield folders
     for keeper in keepers:
