@@ -16,7 +16,6 @@ import collections
 import fcntl
 import json
 import os
-import secrets
 import select
 import subprocess
 import sys
@@ -306,35 +305,11 @@ def _json_text(content: dict[str, Any]) -> str:
 
 
 def atomic_write_text(path: Path, text: str | Iterable[str]) -> None:
-    """Write ``text`` (or its pieces) to ``path`` through a temporary file in the same folder and a rename."""
+    """Write ``text`` (or its pieces) to ``path`` through a temporary file in the same folder and a rename
+    (:func:`master.results_writer.write_atomically`), creating the folder if needed."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = _create_temporary(path)
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8", newline="\n") as stream:
-            for piece in [text] if isinstance(text, str) else text:
-                stream.write(piece)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
-
-
-def _create_temporary(path: Path) -> tuple[int, str]:
-    """A new file ``.NAME.RANDOM.tmp`` beside ``path``, open for writing.
-
-    Created with the mode the umask gives (tempfile.mkstemp would make it 0600, and the rename would
-    leave results that only their owner can read).
-    """
-    while True:
-        temporary = str(path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp"))
-        try:
-            return os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666), temporary
-        except FileExistsError:
-            continue
+    results_writer.write_atomically(str(path), text)
 
 
 def write_json(path: Path, content: dict[str, Any]) -> None:

@@ -67,10 +67,12 @@ def format_rows(values: Sequence[float], width: int, integer_columns: Sequence[i
     return "\n".join(lines) + "\n" if lines else ""
 
 
-def write_atomically(path: str, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file ``.NAME.RANDOM.tmp`` beside it and a rename.
+def write_atomically(path: str, text: str | Iterable[str]) -> None:
+    """Write ``text`` (or its pieces) to ``path`` through a temporary file ``.NAME.RANDOM.tmp`` beside it
+    and a rename.
 
-    The temporary file gets the mode the umask gives (tempfile.mkstemp would make it 0600).
+    The temporary file gets the mode the umask gives (tempfile.mkstemp would make it 0600, and the rename
+    would leave results that only their owner can read).
     """
     folder, name = os.path.split(path)
     while True:
@@ -82,7 +84,8 @@ def write_atomically(path: str, text: str) -> None:
             continue
     try:
         with os.fdopen(handle, "w", encoding="utf-8", newline="\n") as stream:
-            stream.write(text)
+            for piece in [text] if isinstance(text, str) else text:
+                stream.write(piece)
             stream.flush()
             os.fsync(stream.fileno())
         os.replace(temporary, path)

@@ -26,7 +26,7 @@ import pytest
 # copy in its resources, which cannot build.
 import pythonfmu.builder  # noqa: F401  (imported at collection, before any test runs)
 
-from tests.shared_run import exclusive_lock, run_folder
+from tests.shared_run import exclusive_lock, run_build_script, run_folder
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -64,15 +64,7 @@ def project_build(tmp_path_factory: pytest.TempPathFactory) -> Path:
     done = shared / "project-build.done"
     with exclusive_lock(shared / "project-build.lock"):
         if not done.is_file():
-            process = subprocess.run(
-                [sys.executable, str(ROOT / "build.py"), "--out", str(out)],
-                cwd=ROOT,
-                capture_output=True,
-                text=True,
-                timeout=900,
-                check=False,
-            )
-            assert process.returncode == 0, process.stdout[-3000:] + process.stderr[-3000:]
+            run_build_script(out)
             done.write_text("built\n")
     return out
 

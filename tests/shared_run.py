@@ -1,14 +1,19 @@
-"""What the parallel test workers of one test run share: its temporary folder and a lock across processes."""
+"""What the parallel test workers of one test run share: its temporary folder and a lock across processes;
+and the project's build as a user runs it."""
 
 from __future__ import annotations
 
 import contextlib
 import fcntl
 import os
+import subprocess
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def run_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
@@ -27,3 +32,16 @@ def exclusive_lock(path: Path) -> Iterator[None]:
             yield
         finally:
             fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def run_build_script(out: Path) -> None:
+    """``python build.py --out OUT`` in a process of its own; fails the test with its output if it fails."""
+    process = subprocess.run(
+        [sys.executable, str(ROOT / "build.py"), "--out", str(out)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=900,
+        check=False,
+    )
+    assert process.returncode == 0, process.stdout[-3000:] + process.stderr[-3000:]

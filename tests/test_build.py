@@ -6,15 +6,13 @@ bytes as the package's functions."""
 from __future__ import annotations
 
 import ast
-import subprocess
-import sys
 import zipfile
 from pathlib import Path
 
 import pytest
 from fmpy.validation import validate_fmu
 
-ROOT = Path(__file__).resolve().parent.parent
+from tests.shared_run import run_build_script
 
 
 def built_files(folder: Path) -> dict[str, Path]:
@@ -36,15 +34,7 @@ def test_every_fmu_passes_fmpy_validate(built):
 
 
 def test_rebuilding_gives_identical_bytes(built, tmp_path):
-    process = subprocess.run(
-        [sys.executable, str(ROOT / "build.py"), "--out", str(tmp_path)],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=900,
-        check=False,
-    )
-    assert process.returncode == 0, process.stdout[-3000:] + process.stderr[-3000:]
+    run_build_script(tmp_path)
     again = built_files(tmp_path)
     assert sorted(again) == sorted(built)
     for name, path in built.items():

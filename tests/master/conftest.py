@@ -23,6 +23,21 @@ def probe_fmus(build_script, tmp_path_factory) -> dict[str, Path]:
     }
 
 
+# The probes wired both ways, every type once: Real, Integer and Boolean forward, a Real back.
+PROBE_CONNECTIONS = [
+    ("source.signal", "sink.value"),
+    ("source.count", "sink.number"),
+    ("source.flag", "sink.switch"),
+    ("sink.last_value", "source.feedback"),
+]
+
+
+@pytest.fixture
+def probe_system(probe_fmus, write_system) -> Path:
+    """A system of the two probe FMUs with every one of PROBE_CONNECTIONS."""
+    return write_system({"source": probe_fmus["source"], "sink": probe_fmus["sink"]}, PROBE_CONNECTIONS)
+
+
 @pytest.fixture
 def write_system(tmp_path):
     """Write a bare .ssd in a fresh folder with the given FMUs copied beside it; return its path."""

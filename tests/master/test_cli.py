@@ -19,14 +19,7 @@ import pytest
 
 from master.cli import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK
 
-from .conftest import ROOT
-
-PROBE_CONNECTIONS = [
-    ("source.signal", "sink.value"),
-    ("source.count", "sink.number"),
-    ("source.flag", "sink.switch"),
-    ("sink.last_value", "source.feedback"),
-]
+from .conftest import PROBE_CONNECTIONS, ROOT
 
 
 def read_results(folder):

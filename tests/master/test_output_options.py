@@ -10,18 +10,6 @@ import pytest
 from master import simulate
 from master.cli import EXIT_BAD_INPUT, EXIT_OK
 
-PROBE_CONNECTIONS = [
-    ("source.signal", "sink.value"),
-    ("source.count", "sink.number"),
-    ("source.flag", "sink.switch"),
-    ("sink.last_value", "source.feedback"),
-]
-
-
-@pytest.fixture
-def probe_system(probe_fmus, write_system):
-    return write_system({"source": probe_fmus["source"], "sink": probe_fmus["sink"]}, PROBE_CONNECTIONS)
-
 
 def test_an_output_interval_records_every_kth_row_of_the_full_run(probe_system, tmp_path):
     """The rows of ``--output-interval 0.005`` are rows 0, 5, 10, ... of the run at every step, byte for byte;

@@ -5,23 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pyarrow
 import pyarrow.parquet
-import pytest
 
 from master import simulate
 from master.cli import EXIT_BAD_INPUT
 from master.results_writer import ROW_GROUP_ROWS
-
-PROBE_CONNECTIONS = [
-    ("source.signal", "sink.value"),
-    ("source.count", "sink.number"),
-    ("source.flag", "sink.switch"),
-    ("sink.last_value", "source.feedback"),
-]
-
-
-@pytest.fixture
-def probe_system(probe_fmus, write_system):
-    return write_system({"source": probe_fmus["source"], "sink": probe_fmus["sink"]}, PROBE_CONNECTIONS)
 
 
 def test_results_parquet_holds_the_rows_of_results_csv_in_typed_columns(probe_system, tmp_path):

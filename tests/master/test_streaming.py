@@ -7,7 +7,6 @@ the test waits for the rows, then kills).
 
 from __future__ import annotations
 
-import fcntl
 import json
 import os
 import signal
@@ -17,20 +16,13 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from master import simulate
 from master.cli import EXIT_BAD_INPUT
-from master.observer import BLOCK_BYTES, Recorder, read_results
+from master.observer import BLOCK_BYTES, Recorder, read_results, wait_until_no_writer
 
 from .conftest import ROOT
 
-PROBE_CONNECTIONS = [
-    ("source.signal", "sink.value"),
-    ("source.count", "sink.number"),
-    ("source.flag", "sink.switch"),
-    ("sink.last_value", "source.feedback"),
-]
 STEP = 1e-3  # [s]
 WAIT_S = 120.0  # [s] the longest a test waits for a process to write or end (a hang fails the test)
 
@@ -41,11 +33,6 @@ def cross_check_csv(labels: list[str], values: np.ndarray, integer_columns: set[
     for row in values.tolist():
         lines.append(",".join(repr(int(v)) if i in integer_columns else repr(v) for i, v in enumerate(row)))
     return "\n".join(lines) + "\n"
-
-
-@pytest.fixture
-def probe_system(probe_fmus, write_system) -> Path:
-    return write_system({"source": probe_fmus["source"], "sink": probe_fmus["sink"]}, PROBE_CONNECTIONS)
 
 
 def test_streamed_results_are_the_rows_in_memory_byte_for_byte(probe_system, tmp_path):
@@ -111,20 +98,6 @@ def wait_for_rows(process: subprocess.Popen, results: Path, rows: int) -> None:
         assert process.poll() is None, process.communicate()
         assert time.monotonic() < deadline, "no rows appeared"
         time.sleep(0.01)
-
-
-def wait_until_no_writer(results: Path) -> None:
-    """Wait until no process holds the results file's lock (the writer process ends after its master)."""
-    deadline = time.monotonic() + WAIT_S
-    with open(results, "rb") as stream:
-        while True:
-            try:
-                fcntl.flock(stream, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                fcntl.flock(stream, fcntl.LOCK_UN)
-                return
-            except BlockingIOError:
-                assert time.monotonic() < deadline, "the writer process did not end"
-                time.sleep(0.01)
 
 
 def test_a_run_killed_by_sigkill_leaves_its_rows_and_a_summary_that_it_did_not_finish(example_fmus, tmp_path):
