@@ -118,6 +118,7 @@ import crane_scenarios.runner
 import master.algorithm
 import master.observer
 import master.plotting
+import master.simulation
 import master.system
 phases = {}
 
@@ -140,7 +141,9 @@ def timed(owner, name, phase):
 timed(master.system.System, "__init__", "loading the FMUs")
 timed(master.algorithm.FixedStepAlgorithm, "initialize", "initialisation")
 timed(master.algorithm.FixedStepAlgorithm, "run", "stepping")
-timed(master.observer.Recorder, "write_csv", "writing results.csv")
+timed(master.observer.Recorder, "write_csv", "writing results.csv")  # a master that writes at the end
+timed(master.observer.ResultStream, "close", "writing results.csv")  # a streaming one: the last rows
+timed(master.simulation, "read_results", "reading results.csv back")
 timed(crane_scenarios.runner, "crane_metrics", "figures of merit")
 timed(crane_scenarios.runner, "evaluate_run", "figures of merit")
 timed(crane_scenarios.figures, "scenario_figures", "figures (--plot)")
@@ -164,6 +167,7 @@ PHASE_ORDER = (
     "initialisation",
     "stepping",
     "writing results.csv",
+    "reading results.csv back",
     "figures of merit",
     "figures (--plot)",
     "the rest",
