@@ -317,7 +317,7 @@ def simulate(
         except MasterError as failure:  # in initialisation
             status, error, failure_time = "failed", failure, start_time
         except ResultsWriteError as failure:
-            status, error = "failed", MasterError(f"writing the results failed: {failure}", file=str(out))
+            status, error = "failed", _results_write_failure(failure, out)
             failure_time = start_time + algorithm.steps_done * step_size
         except KeyboardInterrupt:
             status = "interrupted"
@@ -335,8 +335,7 @@ def simulate(
                 stream.close()
             except ResultsWriteError as failure:
                 if error is None:
-                    status = "failed"
-                    error = MasterError(f"writing the results failed: {failure}", file=str(out))
+                    status, error = "failed", _results_write_failure(failure, out)
                     failure_time = start_time + algorithm.steps_done * step_size
         summary = describe(status, loop_wall)
         result = SimulationResult(
@@ -422,11 +421,22 @@ class _SummaryUpdates:
             self.due = now + SUMMARY_INTERVAL_S
 
 
-def _check_output_folder(out: Path) -> None:
-    """Refuse, before anything runs, an output folder that is a file or cannot be created or written."""
-    existing = out
+def _results_write_failure(failure: ResultsWriteError, out: Path) -> MasterError:
+    """The run's error when the results writer failed (a full disk, say)."""
+    return MasterError(f"writing the results failed: {failure}", file=str(out))
+
+
+def _nearest_existing(path: Path) -> Path:
+    """``path`` or the nearest of its parents that exists (where a folder to be created would go)."""
+    existing = path
     while not existing.exists() and existing != existing.parent:
         existing = existing.parent
+    return existing
+
+
+def _check_output_folder(out: Path) -> None:
+    """Refuse, before anything runs, an output folder that is a file or cannot be created or written."""
+    existing = _nearest_existing(out)
     if not existing.is_dir():
         what = "the output folder is a file" if existing == out else f"{existing} is a file, not a folder"
         raise MasterError(f"cannot write the results there: {what}", file=str(out))
@@ -470,11 +480,8 @@ def _checkpoint_to_resume(out: Path, options: dict[str, Any]) -> Checkpoint:
 def _check_disk_space(out: Path, columns: list[Column], steps: int, file: str) -> None:
     """Refuse a run whose results.csv cannot fit on the disk of ``out`` even at two bytes a value (one
     digit and a comma: no value is shorter)."""
-    existing = out
-    while not existing.exists() and existing != existing.parent:
-        existing = existing.parent
     needed = (steps + 1) * (len(columns) + 1) * 2
-    free = shutil.disk_usage(existing).free
+    free = shutil.disk_usage(_nearest_existing(out)).free
     if needed > free:
         raise MasterError(
             f"recording {steps:.6g} steps of {len(columns)} columns needs at least {needed / 1e9:.3g} GB "
