@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import shutil
+import subprocess
+import time
 from pathlib import Path
 
 import pytest
@@ -11,6 +13,7 @@ from master.ssp_writer import system_structure_xml
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
+WAIT_S = 120.0  # [s] the longest a test waits for a process to write or end (a hang fails the test)
 
 
 @pytest.fixture(scope="session")
@@ -54,3 +57,15 @@ def write_system(tmp_path):
         return path
 
     return write
+
+
+def wait_for_rows(process: subprocess.Popen, results: Path, rows: int) -> None:
+    """Wait until ``results`` holds at least ``rows`` complete rows (and summary.json exists)."""
+    deadline = time.monotonic() + WAIT_S
+    while True:
+        if results.is_file() and (results.parent / "summary.json").is_file():
+            if results.read_bytes().count(b"\n") > rows:  # the header line and the rows
+                return
+        assert process.poll() is None, process.communicate()
+        assert time.monotonic() < deadline, "no rows appeared"
+        time.sleep(0.01)

@@ -25,11 +25,10 @@ from master.checkpoint import read_checkpoint
 from master.cli import EXIT_BAD_INPUT, EXIT_OK
 from master.observer import wait_until_no_writer
 
-from .conftest import ROOT
+from .conftest import ROOT, WAIT_S
 
 STEP = 1e-3  # [s]
 STOP_TIME = 8.0  # [s] simulated
-WAIT_S = 120.0  # [s] the longest a test waits for a process (a hang fails the test)
 
 
 @pytest.fixture(scope="module")

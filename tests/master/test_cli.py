@@ -19,7 +19,7 @@ import pytest
 
 from master.cli import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK
 
-from .conftest import PROBE_CONNECTIONS, ROOT
+from .conftest import PROBE_CONNECTIONS, ROOT, wait_for_rows
 
 
 def read_results(folder):
@@ -306,9 +306,10 @@ def test_interrupt_writes_partial_results(example_fmus, tmp_path, signal_number)
         stderr=subprocess.PIPE,
         text=True,
     )
-    first_line = process.stderr.readline()  # printed when stepping begins (real-time paced: it will not end)
+    first_line = process.stderr.readline()  # printed before the first step (real-time paced: it will not end)
     assert first_line.startswith("simulating "), first_line
-    time.sleep(0.5)
+    # Wait for rows on disk, not for a wall time: on a loaded machine 0.5 s once held a single step.
+    wait_for_rows(process, out / "results.csv", 20)
     process.send_signal(signal_number)
     _, stderr = process.communicate(timeout=60)
     assert process.returncode == EXIT_INTERRUPTED, stderr

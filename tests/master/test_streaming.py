@@ -12,8 +12,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
-from pathlib import Path
 
 import numpy as np
 
@@ -21,10 +19,9 @@ from master import simulate
 from master.cli import EXIT_BAD_INPUT
 from master.observer import BLOCK_BYTES, Recorder, read_results, wait_until_no_writer
 
-from .conftest import ROOT
+from .conftest import ROOT, WAIT_S, wait_for_rows
 
 STEP = 1e-3  # [s]
-WAIT_S = 120.0  # [s] the longest a test waits for a process to write or end (a hang fails the test)
 
 
 def cross_check_csv(labels: list[str], values: np.ndarray, integer_columns: set[int]) -> str:
@@ -86,18 +83,6 @@ def start_master(*arguments: object) -> subprocess.Popen:
         stderr=subprocess.PIPE,
         text=True,
     )
-
-
-def wait_for_rows(process: subprocess.Popen, results: Path, rows: int) -> None:
-    """Wait until ``results`` holds at least ``rows`` complete rows (and summary.json exists)."""
-    deadline = time.monotonic() + WAIT_S
-    while True:
-        if results.is_file() and (results.parent / "summary.json").is_file():
-            if results.read_bytes().count(b"\n") > rows:  # the header line and the rows
-                return
-        assert process.poll() is None, process.communicate()
-        assert time.monotonic() < deadline, "no rows appeared"
-        time.sleep(0.01)
 
 
 def test_a_run_killed_by_sigkill_leaves_its_rows_and_a_summary_that_it_did_not_finish(example_fmus, tmp_path):
