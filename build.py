@@ -1,16 +1,19 @@
 """Build the FMUs and the crane system file.
 
-    python build.py              # every FMU under fmus/, the examples, build/crane.ssp, build/cross-check/
+    python build.py              # every FMU under fmus/ in both editions, the examples, build/crane.ssp,
+                                 # build/crane-fmi3.ssp, build/cross-check/
     python build.py --only mechanics
     python build.py --cross-check  # only the FMI cross-check files, from the FMUs already in build/
 
-* Each ``fmus/<name>/crane_<name>_fmu.py`` is built with pythonfmu, together with its package
-  ``fmus/<name>/crane_<name>/``, into ``build/fmus/<ModelName>.fmu``, rewritten to be reproducible and bound
-  to the building Python environment (``crane_build.fmu``, ``crane_build.python_environment``).
+* Each ``fmus/<name>/crane_<name>_fmu.py`` is built, together with its package ``fmus/<name>/crane_<name>/``,
+  twice: with pythonfmu into ``build/fmus/<ModelName>.fmu`` (FMI 2.0) and with pythonfmu3 into
+  ``build/fmi3/<ModelName>.fmu`` (FMI 3.0), each rewritten to be reproducible and bound to the building
+  Python environment (``crane_build.fmu``, ``crane_build.python_environment``).
 * The example FMUs of ``examples/oscillator`` go to ``build/examples/`` with their system
   ``build/examples/oscillator.ssp`` (``crane_build.examples``).
 * Once the three crane FMUs exist, ``build/crane.ssp`` holds them with every connection of the interface
-  contract (docs/interfaces.md) and the start values of the rest state (``crane_build.crane_system``).
+  contract (docs/interfaces.md) and the start values of the rest state (``crane_build.crane_system``);
+  ``build/crane-fmi3.ssp`` holds their FMI 3.0 editions, wired and bound the same way.
 * Then, in a process of its own, ``build/cross-check/<ModelName>/`` gets the FMI cross-check files of each FMU
   listed in ``CROSS_CHECK`` (``crane_build.cross_check``; docs/cross-tool.md).
 
@@ -50,7 +53,15 @@ from crane_build.cross_check import (  # noqa: E402
     write_cross_check_model,
 )
 from crane_build.examples import OSCILLATOR_CONNECTIONS, build_examples  # noqa: E402
-from crane_build.fmu import build_fmu, crane_fmu_sources, make_reproducible, validate  # noqa: E402
+from crane_build.fmu import (  # noqa: E402
+    FMI_VERSIONS,
+    build_fmu,
+    crane_fmu_sources,
+    edition_script,
+    edition_script_name,
+    make_reproducible,
+    validate,
+)
 from crane_build.python_environment import (  # noqa: E402
     bind_to_python_environment,
     import_first,
@@ -70,6 +81,8 @@ __all__ = [
     "CROSS_CHECK_OUTPUT_INTERVAL",
     "CROSS_CHECK_RELATIVE_TOLERANCE",
     "CROSS_CHECK_SCENARIO",
+    "EDITION_FOLDERS",
+    "FMI_VERSIONS",
     "OSCILLATOR_CONNECTIONS",
     "START_BOOM_ANGLE",
     "CrossCheck",
@@ -80,6 +93,8 @@ __all__ = [
     "crane_fmu_sources",
     "crane_start_values",
     "cross_check_main",
+    "edition_script",
+    "edition_script_name",
     "import_first",
     "link_libpython",
     "main",
@@ -94,6 +109,9 @@ __all__ = [
     "write_cross_check_files",
     "write_cross_check_model",
 ]
+
+# the output subfolder of each edition of the crane FMUs
+EDITION_FOLDERS = {"2.0": "fmus", "3.0": "fmi3"}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -122,12 +140,14 @@ def main(argv: list[str] | None = None) -> int:
     for name, (script, project_files) in sources.items():
         if arguments.only and name not in arguments.only:
             continue
-        built.append(build_fmu(script, project_files, out / "fmus"))
+        for fmi_version, folder in EDITION_FOLDERS.items():
+            built.append(build_fmu(script, project_files, out / folder, fmi_version))
     if not arguments.only:
         built += build_examples(out / "examples")
-        crane = build_crane_ssp(out / "fmus", out / "crane.ssp")
-        if crane is not None:
-            built.append(crane)
+        for folder, system in (("fmus", "crane.ssp"), ("fmi3", "crane-fmi3.ssp")):
+            crane = build_crane_ssp(out / folder, out / system)
+            if crane is not None:
+                built.append(crane)
     failed = False
     for path in built:
         problems = validate(path) if path.suffix == ".fmu" else []

@@ -35,12 +35,18 @@ def environment_hook(record: str) -> str:
     return ENVIRONMENT_HOOK_FILE.read_bytes().decode("utf-8").replace(RECORD_PLACEHOLDER, record)
 
 
-def python_environment_record(requires: list[str]) -> dict:
+# The slave packages: each FMU bundles its own (resources/pythonfmu/ or resources/pythonfmu3/). A crane FMU
+# also holds the other edition's boundary module (fmu_fmi2.py, fmu_fmi3.py: one package content serves both
+# editions in one process), which imports the other slave package but is never imported by this FMU.
+SLAVE_PACKAGES = ("pythonfmu", "pythonfmu3")
+
+
+def python_environment_record(requires: list[str], slave_package: str = "pythonfmu") -> dict:
     """What an FMU built in this process expects of the Python that runs it (written to its resources)."""
     paths = sysconfig.get_paths()
     site_packages = list(dict.fromkeys([paths["purelib"], paths["platlib"]]))
     packages = {}
-    for name in [*requires, "pythonfmu"]:
+    for name in [*requires, slave_package]:
         try:
             packages[name] = importlib.metadata.version(name)
         except importlib.metadata.PackageNotFoundError:
@@ -90,16 +96,15 @@ def required_modules(entries: dict[str, bytes]) -> list[str]:
     bundled = {Path(name).parts[1].removesuffix(".py") for name in entries if name.startswith("resources/")}
     modules = set()
     for name, data in entries.items():
-        if not (name.startswith("resources/") and name.endswith(".py")) or name.startswith(
-            "resources/pythonfmu/"
-        ):
+        python_source = name.startswith("resources/") and name.endswith(".py")
+        if not python_source or Path(name).parts[1] in SLAVE_PACKAGES:
             continue
         for node in ast.walk(ast.parse(data, filename=name)):
             if isinstance(node, ast.Import):
                 modules.update(alias.name.partition(".")[0] for alias in node.names)
             elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
                 modules.add(node.module.partition(".")[0])
-    return sorted(modules - bundled - set(sys.stdlib_module_names) - {"__future__"})
+    return sorted(modules - bundled - set(sys.stdlib_module_names) - {"__future__", *SLAVE_PACKAGES})
 
 
 def bind_to_python_environment(entries: dict[str, bytes]) -> None:
@@ -107,14 +112,17 @@ def bind_to_python_environment(entries: dict[str, bytes]) -> None:
     module = entries["resources/slavemodule.txt"].decode("utf-8").strip()
     hook = f"{module}_environment"
     requires = required_modules(entries)
-    record = python_environment_record(requires)
+    fmi3 = any(name.startswith("resources/pythonfmu3/") for name in entries)
+    slave_package = "pythonfmu3" if fmi3 else "pythonfmu"
+    record = python_environment_record(requires, slave_package)
     entries[f"resources/{hook}.json"] = (json.dumps(record, indent=2, sort_keys=True) + "\n").encode("utf-8")
     entries[f"resources/{hook}.py"] = environment_hook(f"{hook}.json").encode("utf-8")
     script = f"resources/{module}.py"
     entries[script] = import_first(entries[script].decode("utf-8"), hook).encode("utf-8")
     library = shared_libpython()
     if library is not None:
-        for name in [n for n in entries if n.startswith("binaries/linux64/") and n.endswith(".so")]:
+        linux = ("binaries/linux64/", "binaries/x86_64-linux/")  # FMI 2.0, FMI 3.0
+        for name in [n for n in entries if n.startswith(linux) and n.endswith(".so")]:
             entries[name] = link_libpython(entries[name], library)
 
 

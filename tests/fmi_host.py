@@ -267,3 +267,63 @@ class Port:
         if status != FMI_OK:
             raise AssertionError(f"get {self.names} returned status {status}")
         return self.array.copy()
+
+
+class Fmu3Instance:
+    """An instantiated FMI 3.0 co-simulation FMU through fmpy (``fmpy.fmi3.FMU3Slave``), with the interface of
+    :class:`FmuInstance` (``start``, ``step`` returning the raw fmi3Status, ``get``, ``set``, ``close``) and
+    its log in :attr:`messages` ((status, text), oldest first)."""
+
+    def __init__(self, fmu: Path, name: str = "instance", unzipped: str | Path | None = None) -> None:
+        from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
+
+        self.description = read_model_description(str(fmu))
+        self.variables = {v.name: v for v in self.description.modelVariables}
+        self.messages: list[tuple[int, str]] = []
+
+        def log(environment: Any, status: int, category: bytes, message: bytes) -> None:
+            self.messages.append((int(status), message.decode("utf-8", "replace") if message else ""))
+
+        directory = str(unzipped) if unzipped is not None else extract(str(fmu))
+        self.fmu = FMU3Slave(
+            guid=self.description.guid,
+            unzipDirectory=directory,
+            modelIdentifier=self.description.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        self.fmu.instantiate(loggingOn=True, logMessage=log)
+        self._step_results = (fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64())
+        self._closed = False
+
+    def set(self, **values: float | int | bool | str) -> None:
+        """Set variables by name, each with the FMI function of its type."""
+        for name, value in values.items():
+            variable = self.variables[name]
+            getattr(self.fmu, f"set{variable.type}")([variable.valueReference], [value])
+
+    def get(self, *names: str) -> list:
+        """Values of variables by name."""
+        return [
+            getattr(self.fmu, f"get{self.variables[name].type}")([self.variables[name].valueReference])[0]
+            for name in names
+        ]
+
+    def start(self, **values: float | int | bool | str) -> None:
+        """Enter initialisation mode, set start values, exit initialisation mode."""
+        self.fmu.enterInitializationMode(startTime=0.0)
+        self.set(**values)
+        self.fmu.exitInitializationMode()
+
+    def step(self, time: float, step_size: float = 1e-3, **inputs: float | int | bool) -> int:
+        """Set inputs, take one step, return the raw fmi3Status code."""
+        self.set(**inputs)
+        event, terminate, early, last = (ctypes.byref(result) for result in self._step_results)
+        return self.fmu._functions["fmi3DoStep"](
+            self.fmu.component, time, step_size, True, event, terminate, early, last
+        )
+
+    def close(self) -> None:
+        if not self._closed:
+            self._closed = True
+            self.fmu.terminate()
+            self.fmu.freeInstance()

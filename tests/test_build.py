@@ -1,7 +1,8 @@
 """build.py: every FMU it makes passes fmpy's validation, rebuilds byte for byte, and bundles modules whose
-names no other FMU uses (all Python FMUs in one process share one ``sys.modules``); each FMU holds the
-package's loader module (crane_build/fmu_environment_hook.py) as it is, and the command line builds the same
-bytes as the package's functions."""
+names no other model's FMU uses (all Python FMUs in one process share one ``sys.modules``; the two editions
+of one model bundle the same package, byte for byte); each FMU holds the package's loader module
+(crane_build/fmu_environment_hook.py) as it is, and the command line builds the same bytes as the package's
+functions."""
 
 from __future__ import annotations
 
@@ -16,8 +17,12 @@ from tests.shared_run import run_build_script
 
 
 def built_files(folder: Path) -> dict[str, Path]:
-    """The FMUs and system files of a build.py output folder, by file name."""
-    return {path.name: path for path in sorted(folder.rglob("*")) if path.suffix in (".fmu", ".ssp")}
+    """The FMUs and system files of a build.py output folder, by path in it (``fmi3/CraneMechanics.fmu``)."""
+    return {
+        path.relative_to(folder).as_posix(): path
+        for path in sorted(folder.rglob("*"))
+        if path.suffix in (".fmu", ".ssp")
+    }
 
 
 @pytest.fixture(scope="module")
@@ -29,6 +34,8 @@ def built(project_build) -> dict[str, Path]:
 def test_every_fmu_passes_fmpy_validate(built):
     fmus = [path for name, path in built.items() if name.endswith(".fmu")]
     assert {"OscillatorPlant.fmu", "PdController.fmu"} <= {p.name for p in fmus}
+    for name in ("CraneController", "CraneHydraulics", "CraneMechanics", "CraneRigidBoom"):
+        assert {f"fmus/{name}.fmu", f"fmi3/{name}.fmu"} <= set(built), name  # both editions
     for path in fmus:
         assert validate_fmu(str(path)) == [], path.name
 
@@ -48,26 +55,58 @@ def test_bundled_module_names_are_unique_across_fmus(built):
             continue
         with zipfile.ZipFile(path) as archive:
             top_level = {Path(n).parts[1] for n in archive.namelist() if n.startswith("resources/")}
-        # pythonfmu bundles its own package, the same version, into every FMU it builds.
-        for module in top_level - {"pythonfmu", "slavemodule.txt"}:
-            assert module not in owners, f"{module} is bundled by both {owners.get(module)} and {name}"
-            owners[module] = name
+        # pythonfmu and pythonfmu3 bundle their own package, the same version, into every FMU they build.
+        for module in top_level - {"pythonfmu", "pythonfmu3", "slavemodule.txt"}:
+            owner = owners.setdefault(module, path.name)  # the model: both editions of it may share
+            assert owner == path.name, f"{module} is bundled by both {owner} and {name}"
 
 
-def test_crane_system_has_every_contract_connection_when_the_fmus_exist(build_script, built):
-    if "crane.ssp" not in built:
-        missing = [c for c, model in build_script.CRANE_COMPONENTS.items() if f"{model}.fmu" not in built]
-        assert missing, "all three crane FMUs were built but crane.ssp was not"
-        pytest.skip(f"crane.ssp is written once all three crane FMUs exist; missing: {', '.join(missing)}")
+def test_the_two_editions_of_a_model_bundle_the_same_package(built):
+    """A process may load both editions of one model (a mixed system, a test): the first one's package
+    serves both (one ``sys.modules``), so both editions bundle it byte for byte, each edition's boundary
+    module included; only the slave scripts and their environment records differ."""
+    for name in [n for n in built if n.startswith("fmi3/")]:
+        editions = {}
+        for edition in (f"fmus/{Path(name).name}", name):
+            with zipfile.ZipFile(built[edition]) as archive:
+                editions[edition] = {
+                    n: archive.read(n)
+                    for n in archive.namelist()
+                    if n.startswith("resources/crane_") and n.count("/") > 1  # inside the package
+                }
+        two, three = editions.values()
+        assert two == three, name
+        assert any(n.endswith("/fmu_fmi2.py") for n in two) and any(n.endswith("/fmu_fmi3.py") for n in two)
+
+
+def test_both_crane_systems_have_every_contract_connection_and_the_same_bindings(build_script, built):
+    """crane.ssp (FMI 2.0 FMUs) and crane-fmi3.ssp (their FMI 3.0 editions): the same components, the
+    connections of the interface contract and the same parameter bindings."""
+    import fmpy
+
     from master import load_system_structure
 
-    structure = load_system_structure(built["crane.ssp"])
-    assert [c.name for c in structure.components] == ["controller", "hydraulics", "mechanics"]
-    pairs = {
-        (f"{c.start_component}.{c.start_variable}", f"{c.end_component}.{c.end_variable}")
-        for c in structure.connections
-    }
-    assert pairs == set(build_script.CRANE_CONNECTIONS)
+    bindings = []
+    for system, folder, version in (("crane.ssp", "fmus", "2.0"), ("crane-fmi3.ssp", "fmi3", "3.0")):
+        structure = load_system_structure(built[system])
+        assert [c.name for c in structure.components] == ["controller", "hydraulics", "mechanics"]
+        pairs = {
+            (f"{c.start_component}.{c.start_variable}", f"{c.end_component}.{c.end_variable}")
+            for c in structure.connections
+        }
+        assert pairs == set(build_script.CRANE_CONNECTIONS), system
+        bindings.append(
+            {
+                (c.name, name): (value.type_name, value.value)
+                for c in structure.components
+                for name, value in c.parameters.items()
+            }
+        )
+        for component, model in build_script.CRANE_COMPONENTS.items():
+            fmu = built[f"{folder}/{model}.fmu"]
+            assert fmpy.read_model_description(str(fmu)).fmiVersion == version, (system, component)
+    assert bindings[0] == bindings[1]
+    assert ("mechanics", "initial_boom_angle") in bindings[0], "the start values are bound"
 
 
 def test_each_fmu_holds_the_package_loader_module_imported_first(built):
@@ -102,10 +141,16 @@ def test_the_command_line_builds_what_the_package_builds(built, tmp_path):
     from crane_build.examples import build_examples
     from crane_build.fmu import build_fmu, crane_fmu_sources
 
-    made = [build_fmu(script, files, tmp_path / "fmus") for script, files in crane_fmu_sources().values()]
+    made = [
+        build_fmu(script, files, tmp_path / folder, fmi_version)
+        for script, files in crane_fmu_sources().values()
+        for fmi_version, folder in (("2.0", "fmus"), ("3.0", "fmi3"))
+    ]
     made += build_examples(tmp_path / "examples")
-    crane = build_crane_ssp(tmp_path / "fmus", tmp_path / "crane.ssp")
-    made += [] if crane is None else [crane]
-    assert sorted(path.name for path in made) == sorted(built)
-    for path in made:
-        assert path.read_bytes() == built[path.name].read_bytes(), path.name
+    for folder, system in (("fmus", "crane.ssp"), ("fmi3", "crane-fmi3.ssp")):
+        crane = build_crane_ssp(tmp_path / folder, tmp_path / system)
+        made += [] if crane is None else [crane]
+    names = [path.relative_to(tmp_path).as_posix() for path in made]
+    assert sorted(names) == sorted(built)
+    for name, path in zip(names, made, strict=True):
+        assert path.read_bytes() == built[name].read_bytes(), name

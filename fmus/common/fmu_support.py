@@ -1,4 +1,11 @@
-"""The thin FMI boundary shared by the crane FMUs.
+"""The thin FMI boundary shared by the crane FMUs, the same for their FMI 2.0 and FMI 3.0 editions.
+
+:class:`CraneFmu` knows no FMI version: an edition class adds the version's variable types and FMI names
+(``fmu_fmi2.Fmi2Edition`` for pythonfmu's ``Fmi2Slave``, ``fmu_fmi3.Fmi3Edition`` for pythonfmu3's
+``Fmi3Slave``), and the build writes each edition's slave script, a class on the FMU class, the edition and
+the slave class (``class CraneHydraulics(Model, Fmi2Edition, Fmi2Slave)``, crane_build/fmu.py). The FMI
+function names below are FMI 2.0's; the FMI 3.0 edition behaves the same under its names (``fmi3Discard``,
+``fmi3Error``, ...).
 
 Every crane FMU class subclasses :class:`CraneFmu`. The class declares its variables with
 :meth:`CraneFmu.parameter`, :meth:`CraneFmu.input` and :meth:`CraneFmu.output` (each with a unit, a
@@ -54,17 +61,15 @@ import json
 import math
 import operator
 import sys
-from typing import Any
-from xml.etree.ElementTree import Element, SubElement
+from typing import Any, ClassVar
 
 import numpy as np
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
-from pythonfmu.enums import Fmi2Status
 
-__all__ = ["CraneFmu", "ModelError", "samples_in_step"]
+__all__ = ["CraneFmu", "ModelError", "exact_text", "samples_in_step"]
 
 _STATE_FORMAT = "crane-fmu-state/1"
-_PLACEHOLDERS: dict[str, Any] = {"Real": math.nan, "Integer": 0, "Boolean": False, "String": ""}
+# what a get of an unknown value reference returns, by the Python type of the variable's start value
+_PLACEHOLDERS: dict[type, Any] = {float: math.nan, int: 0, bool: False, str: ""}
 
 
 SAMPLE_INSTANT_TOLERANCE = 1e-6  # in sample times
@@ -134,40 +139,7 @@ class _Checked:
         return f"[{self.minimum!r}, {self.maximum!r}]{unit}"
 
 
-class _AttributedInteger(Integer):
-    """A pythonfmu Integer that also writes ``min`` and ``max`` into modelDescription.xml."""
-
-    def __init__(self, name: str, minimum: float | None, maximum: float | None, **kwargs: Any):
-        super().__init__(name, **kwargs)
-        self.extra_attributes = {"min": minimum, "max": maximum}
-
-    def to_xml(self) -> Element:
-        node = super().to_xml()
-        integer = node.find("Integer")
-        for key, value in self.extra_attributes.items():
-            if value is not None and math.isfinite(value):
-                integer.set(key, str(int(value)))
-        return node
-
-
-class _AttributedReal(Real):
-    """A pythonfmu Real that also writes ``unit``, ``min`` and ``max`` into modelDescription.xml."""
-
-    def __init__(self, name: str, unit: str, minimum: float | None, maximum: float | None, **kwargs: Any):
-        super().__init__(name, **kwargs)
-        self.extra_attributes = {"unit": unit or None, "min": minimum, "max": maximum}
-
-    def to_xml(self) -> Element:
-        node = super().to_xml()
-        real = node.find("Real")
-        for key, value in self.extra_attributes.items():
-            if value is None or (isinstance(value, float) and not math.isfinite(value)):
-                continue
-            real.set(key, value if isinstance(value, str) else _exact_text(float(value)))
-        return node
-
-
-def _exact_text(value: float) -> str:
+def exact_text(value: float) -> str:
     """The shortest text that reads back as the same float64 ("0", "10", "1.5707963267948966"): a host that
     reads min and max from modelDescription.xml gets exactly the bounds that the FMU checks (16 significant
     digits, as written before, are one unit in the last place off for pi / 2)."""
@@ -187,8 +159,12 @@ def _decode(value: Any) -> Any:
     return value
 
 
-class CraneFmu(Fmi2Slave):
+class CraneFmu:
     """Base class of the crane FMUs: declarations, input and parameter checks, failure handling, FMU state.
+
+    In an FMU class's bases an edition class (``Fmi2Edition``, ``Fmi3Edition``) and the version's pythonfmu
+    slave class follow it; the edition provides :data:`TYPE_NAMES`, :data:`FMI`, the log statuses,
+    :meth:`_new_variable`, the get and set functions under their FMI names and ``to_xml``.
 
     Class attributes a subclass may set:
 
@@ -213,6 +189,12 @@ class CraneFmu(Fmi2Slave):
     model_version: str = "1"
     can_handle_variable_step: bool = False
 
+    # set by the edition
+    TYPE_NAMES: ClassVar[dict[type, str]] = {}  # the FMI type of each Python type of a start value
+    FMI: ClassVar[str] = "fmi"  # the prefix of the FMI function names in messages ("fmi2", "fmi3")
+    ERROR: ClassVar[Any] = 3  # the FMI version's log statuses (an Fmi2Status or an Fmi3Status)
+    WARNING: ClassVar[Any] = 1
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         self._checked_parameters: list[_Checked] = []
@@ -226,13 +208,10 @@ class CraneFmu(Fmi2Slave):
         self._in_initialization_mode = False  # refused set call: reported by the next doStep
         self._initialization_done = False  # fmi2ExitInitializationMode was called (successfully or not)
         self._terminated = False
-        self._settable: dict[str, dict[int, str]] = {"Real": {}, "Integer": {}, "Boolean": {}, "String": {}}
-        self._readable: dict[str, dict[int, operator.attrgetter]] = {
-            "Real": {},
-            "Integer": {},
-            "Boolean": {},
-            "String": {},
-        }
+        type_names = self.TYPE_NAMES.values()
+        self._settable: dict[str, dict[int, str]] = {name: {} for name in type_names}
+        self._readable: dict[str, dict[int, operator.attrgetter]] = {name: {} for name in type_names}
+        self._type_of: dict[int, type] = {}  # the Python type of each value reference's start value
         self._fixed_parameters: set[int] = set()  # value references: not settable after initialisation
         # value-reference lists a host gets or sets each step, each with its compiled reader or names
         self._list_readers: dict[str, dict[tuple[int, ...], Any]] = {t: {} for t in self._readable}
@@ -262,8 +241,8 @@ class CraneFmu(Fmi2Slave):
         The Python type of ``start`` selects the FMI type (float: Real, int: Integer, bool: Boolean,
         str: String). A tunable parameter may be changed between steps.
         """
-        variability = Fmi2Variability.tunable if tunable else Fmi2Variability.fixed
-        self._declare(name, start, Fmi2Causality.parameter, variability, unit, description, minimum, maximum)
+        variability = "tunable" if tunable else "fixed"
+        self._declare(name, start, "parameter", variability, unit, description, minimum, maximum)
         if not isinstance(start, (bool, str)):
             self._checked_parameters.append(_Checked(name, unit, minimum, maximum))
             if tunable:
@@ -279,80 +258,73 @@ class CraneFmu(Fmi2Slave):
         maximum: float | None = None,
     ) -> None:
         """Declare an input, set ``self.<name>`` to ``start``; checked against its range before each step."""
-        variability = Fmi2Variability.continuous if isinstance(start, float) else Fmi2Variability.discrete
-        self._declare(name, start, Fmi2Causality.input, variability, unit, description, minimum, maximum)
+        variability = "continuous" if isinstance(start, float) else "discrete"
+        self._declare(name, start, "input", variability, unit, description, minimum, maximum)
         if not isinstance(start, bool):
             self._checked_inputs.append(_Checked(name, unit, minimum, maximum))
             self._checked_every_step.append(self._checked_inputs[-1])
 
     def output(self, name: str, start: float | int | bool, unit: str = "", description: str = "") -> None:
         """Declare an output with an exact initial value (so that ``fmpy validate`` accepts the FMU)."""
-        variability = Fmi2Variability.continuous if isinstance(start, float) else Fmi2Variability.discrete
-        self._declare(name, start, Fmi2Causality.output, variability, unit, description, None, None)
+        variability = "continuous" if isinstance(start, float) else "discrete"
+        self._declare(name, start, "output", variability, unit, description, None, None)
         self._output_names.append(name)
 
     def _declare(
         self,
         name: str,
         start: Any,
-        causality: Fmi2Causality,
-        variability: Fmi2Variability,
+        causality: str,
+        variability: str,
         unit: str,
         description: str,
         minimum: float | None,
         maximum: float | None,
     ) -> None:
+        """Set ``self.<name>`` and register the variable.
+
+        ``causality`` is ``parameter``, ``input``, ``output`` or ``independent``; ``variability`` is
+        ``fixed``, ``tunable``, ``continuous`` or ``discrete``: the edition turns them into its FMI enums.
+        """
+        kind = type(start)
+        if kind not in self.TYPE_NAMES:
+            raise TypeError(f"{name}: start value of unsupported type {kind.__name__}")
         setattr(self, name, start)
-        keywords: dict[str, Any] = {"causality": causality, "variability": variability}
-        if description:
-            keywords["description"] = description
-        if causality == Fmi2Causality.output:
-            keywords["initial"] = Fmi2Initial.exact
-        if causality in (Fmi2Causality.input, Fmi2Causality.parameter):
-            keywords["start"] = start
-        if isinstance(start, bool):
-            variable = Boolean(name, **keywords)
-        elif isinstance(start, int):
-            variable = _AttributedInteger(name, minimum, maximum, **keywords)
-        elif isinstance(start, float):
-            variable = _AttributedReal(name, unit, minimum, maximum, **keywords)
-            if unit:
-                self._units.add(unit)
-        elif isinstance(start, str):
-            variable = String(name, **keywords)
-        else:
-            raise TypeError(f"{name}: start value of unsupported type {type(start).__name__}")
+        variable = self._new_variable(
+            name, start, causality, variability, unit, description, minimum, maximum
+        )
+        if kind is float and unit:
+            self._units.add(unit)
         self.register_variable(variable)
-        type_name = type(variable).__name__.replace("_Attributed", "")
-        self._readable[type_name][variable.value_reference] = operator.attrgetter(name)
-        if causality in (Fmi2Causality.input, Fmi2Causality.parameter):
-            self._settable[type_name][variable.value_reference] = name
-        if causality == Fmi2Causality.parameter:
+        type_name = self.TYPE_NAMES[kind]
+        reference = variable.value_reference
+        self._type_of[reference] = kind
+        self._readable[type_name][reference] = operator.attrgetter(name)
+        if causality in ("input", "parameter"):
+            self._settable[type_name][reference] = name
+        if causality == "parameter":
             self._parameter_names.append(name)
-            if variability == Fmi2Variability.fixed:
-                self._fixed_parameters.add(variable.value_reference)
+            if variability == "fixed":
+                self._fixed_parameters.add(reference)
         self._variable_units[name] = unit
 
-    def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
-        """pythonfmu's model description plus the UnitDefinitions our units need, without a build timestamp.
+    def _new_variable(
+        self,
+        name: str,
+        start: Any,
+        causality: str,
+        variability: str,
+        unit: str,
+        description: str,
+        minimum: float | None,
+        maximum: float | None,
+    ) -> Any:  # pragma: no cover - the edition's
+        """The edition's variable object for a declaration (registered by :meth:`_declare`)."""
+        raise NotImplementedError
 
-        The timestamp is optional in FMI 2.0 and would make two builds of the same sources differ.
-        """
-        options = {
-            "canGetAndSetFMUstate": True,
-            "canSerializeFMUstate": True,
-            "canHandleVariableCommunicationStepSize": self.can_handle_variable_step,
-            **(model_options or {}),
-        }
-        root = super().to_xml(options)
-        root.attrib.pop("generationDateAndTime", None)
-        if self._units:
-            definitions = Element("UnitDefinitions")
-            for unit in sorted(self._units):
-                SubElement(definitions, "Unit", {"name": unit})
-            position = list(root).index(root.find("CoSimulation")) + 1
-            root.insert(position, definitions)
-        return root
+    def log_warning(self, message: str) -> None:
+        """Log ``message`` with the FMI version's warning status."""
+        self.log(message, self.WARNING)
 
     # ----------------------------------------------------------------------------------------------------
     # Hooks for subclasses
@@ -391,13 +363,13 @@ class CraneFmu(Fmi2Slave):
     # ----------------------------------------------------------------------------------------------------
     def enter_initialization_mode(self) -> None:
         if self._initialization_done:
-            self._wrong_state("fmi2EnterInitializationMode called after initialisation; ignored")
+            self._wrong_state(f"{self.FMI}EnterInitializationMode called after initialisation; ignored")
             return
         self._in_initialization_mode = True
 
     def exit_initialization_mode(self) -> None:
         if self._initialization_done:
-            self._wrong_state("fmi2ExitInitializationMode called a second time; ignored")
+            self._wrong_state(f"{self.FMI}ExitInitializationMode called a second time; ignored")
             return
         self._in_initialization_mode = False
         self._initialization_done = True
@@ -410,24 +382,24 @@ class CraneFmu(Fmi2Slave):
                 self._initialized = True
             except ModelError as error:
                 problem = str(error)
-            except Exception as error:  # an exception escaping here would be fmi2Fatal
+            except Exception as error:  # an exception escaping here would be fatal
                 problem = f"initialisation failed: {type(error).__name__}: {error}"
         if problem is not None:
             self._failed_permanently = problem
-            self.log(problem, Fmi2Status.error)
+            self.log(problem, self.ERROR)
 
     def terminate(self) -> None:
         self._terminated = True
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self._failed_permanently is not None:
-            self.log(f"cannot step: {self._failed_permanently}", Fmi2Status.error)
+            self.log(f"cannot step: {self._failed_permanently}", self.ERROR)
             return False
         if self._pending_problem is not None:
             problem, self._pending_problem = self._pending_problem, None
             return self._refuse(problem)
         if self._terminated:
-            return self._refuse("doStep called after fmi2Terminate")
+            return self._refuse(f"doStep called after {self.FMI}Terminate")
         if not self._initialized:
             return self._refuse("doStep called before exitInitializationMode")
         if not math.isfinite(current_time):
@@ -448,7 +420,7 @@ class CraneFmu(Fmi2Slave):
             problem = self._first_non_finite_output(outputs)
         except ModelError as error:
             problem = str(error)
-        except Exception as error:  # an exception escaping here would be fmi2Fatal
+        except Exception as error:  # an exception escaping here would be fatal
             problem = f"step at t = {current_time!r} s failed: {type(error).__name__}: {error}"
         if problem is None:
             self._outputs_after_step = outputs  # what the next step falls back to if it is refused
@@ -459,13 +431,13 @@ class CraneFmu(Fmi2Slave):
         return self._refuse(problem)
 
     def _refuse(self, message: str) -> bool:
-        self.log(message, Fmi2Status.error)
+        self.log(message, self.ERROR)
         return False
 
     def _wrong_state(self, message: str) -> None:
         """Log a call the FMU refused; the next doStep is refused with the same message."""
         self._pending_problem = message
-        self.log(message, Fmi2Status.error)
+        self.log(message, self.ERROR)
 
     def _step_size_problem(self, step_size: float) -> str | None:
         if not (step_size > 0.0 and math.isfinite(step_size)):
@@ -546,7 +518,7 @@ class CraneFmu(Fmi2Slave):
                 self.update_initial_outputs()
             except Exception as error:  # the parameters are checked, and reported, at exit
                 self.log(
-                    f"initial outputs not computed yet: {type(error).__name__}: {error}", Fmi2Status.warning
+                    f"initial outputs not computed yet: {type(error).__name__}: {error}", self.WARNING
                 )
         key = tuple(vrs)
         read = self._list_readers[type_name].get(key)
@@ -561,9 +533,13 @@ class CraneFmu(Fmi2Slave):
         unknown = [vr for vr in vrs if vr not in readers]
         self._wrong_state(
             f"refused to get value references {unknown}: {self._not_a_variable(unknown, type_name)}; "
-            f"returned {_PLACEHOLDERS[type_name]!r} for them"
+            f"returned {self._placeholder(type_name)!r} for them"
         )
-        return [readers[vr](self) if vr in readers else _PLACEHOLDERS[type_name] for vr in vrs]
+        return [readers[vr](self) if vr in readers else self._placeholder(type_name) for vr in vrs]
+
+    def _placeholder(self, type_name: str) -> Any:
+        kind = next(kind for kind, name in self.TYPE_NAMES.items() if name == type_name)
+        return _PLACEHOLDERS[kind]
 
     def _not_a_variable(self, vrs: list[int], type_name: str) -> str:
         """Why each value reference is no variable of ``type_name``, and the value references that exist."""
@@ -573,9 +549,7 @@ class CraneFmu(Fmi2Slave):
             if variable is None:
                 reasons.append(f"{vr} is no variable")
             else:
-                reasons.append(
-                    f"{vr} is {variable.name}, a {type(variable).__name__.replace('_Attributed', '')}"
-                )
+                reasons.append(f"{vr} is {variable.name}, a {self.TYPE_NAMES[self._type_of[vr]]}")
         return f"{', '.join(reasons)} (this FMU has {type_name} value references {self._ranges(type_name)})"
 
     def _ranges(self, type_name: str) -> str:
@@ -620,30 +594,6 @@ class CraneFmu(Fmi2Slave):
                 continue
             setattr(self, name, value)
 
-    def get_real(self, vrs: list[int]) -> list[float]:
-        return self._get("Real", vrs)
-
-    def get_integer(self, vrs: list[int]) -> list[int]:
-        return self._get("Integer", vrs)
-
-    def get_boolean(self, vrs: list[int]) -> list[bool]:
-        return [bool(value) for value in self._get("Boolean", vrs)]
-
-    def set_real(self, vrs: list[int], values: list[float]) -> None:
-        self._set("Real", vrs, values)
-
-    def set_integer(self, vrs: list[int], values: list[int]) -> None:
-        self._set("Integer", vrs, values)
-
-    def set_boolean(self, vrs: list[int], values: list[bool]) -> None:
-        self._set("Boolean", vrs, [bool(value) for value in values])
-
-    def get_string(self, vrs: list[int]) -> list[str]:
-        return [str(value) for value in self._get("String", vrs)]
-
-    def set_string(self, vrs: list[int], values: list[str]) -> None:
-        self._set("String", vrs, [str(value) for value in values])
-
     # ----------------------------------------------------------------------------------------------------
     # FMU state
     # ----------------------------------------------------------------------------------------------------
@@ -664,12 +614,12 @@ class CraneFmu(Fmi2Slave):
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
         model = state.get("model") if isinstance(state, dict) else None
         if not isinstance(state, dict) or state.get("format") != _STATE_FORMAT or model != self._identity():
-            # pythonfmu 0.7 has no error return here: mark the instance failed so its next step is refused.
+            # pythonfmu has no error return here: mark the instance failed so its next step is refused.
             self._fail(f"refused an FMU state made by {model!r}; this FMU is {self._identity()!r}")
             return
         try:
             self._restore_fmu_state(state)
-        except Exception as error:  # an exception escaping here would be fmi2Fatal
+        except Exception as error:  # an exception escaping here would be fatal
             self._fail(
                 f"refused an FMU state of {model!r} that does not read back "
                 f"({type(error).__name__}: {error}); set a good state to continue"
@@ -677,7 +627,7 @@ class CraneFmu(Fmi2Slave):
 
     def _fail(self, message: str) -> None:
         self._failed_permanently = message
-        self.log(message, Fmi2Status.error)
+        self.log(message, self.ERROR)
 
     def _restore_fmu_state(self, state: dict[str, Any]) -> None:
         variables, arrays = state["variables"], state["arrays"]

@@ -1,4 +1,4 @@
-"""FMI 2.0 co-simulation FMU of the crane's supervisory controller (thesis chapters 7-13).
+"""The co-simulation FMU of the crane's supervisory controller (thesis chapters 7-13), both editions.
 
 Only declarations and calls into ``crane_controller``; the controller is ``crane_controller.supervisor``.
 Discrete time, sampled every 1 ms; a communication step of N ms runs N samples with the inputs held.
@@ -10,7 +10,6 @@ import math
 import operator
 
 import numpy as np
-from pythonfmu.enums import Fmi2Status
 
 from crane_controller.fmu_support import CraneFmu, ModelError, samples_in_step
 from crane_controller.mode_logic import FALLBACK_OF_REASON, FALLBACK_TEXTS, SENSOR_NAMES, Mode
@@ -417,18 +416,16 @@ class CraneController(CraneFmu):
             index = commands.mode_change_reason - 10
             name = SENSOR_NAMES[index] if 0 <= index < len(SENSOR_NAMES) else "a sensor"
             value = measurements[index] if 0 <= index < len(SENSOR_NAMES) else math.nan
-            self.log(
+            self.log_warning(
                 f"t = {time:.3f} s: {name} = {value!r} is outside its physical range; SAFE mode "
-                f"(motor speed 0, POCVs closed) until reset; {self._physical_range_text(index)}",
-                Fmi2Status.warning,
+                f"(motor speed 0, POCVs closed) until reset; {self._physical_range_text(index)}"
             )
         elif commands.mode_change_reason in FALLBACK_OF_REASON:
             fallback = FALLBACK_OF_REASON[commands.mode_change_reason]
-            self.log(
+            self.log_warning(
                 f"t = {time:.3f} s: mode {Mode(previous_mode).name} -> {Mode(commands.mode).name} "
                 f"(reason {commands.mode_change_reason}): {FALLBACK_TEXTS[fallback]}; "
-                f"adds {int(fallback)} to controller_warning",
-                Fmi2Status.warning,
+                f"adds {int(fallback)} to controller_warning"
             )
         else:
             self.log(

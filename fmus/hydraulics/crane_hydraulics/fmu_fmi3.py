@@ -1,0 +1,1 @@
+../../common/fmu_fmi3.py

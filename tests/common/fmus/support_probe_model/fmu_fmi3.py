@@ -1,0 +1,1 @@
+../../../../fmus/common/fmu_fmi3.py
