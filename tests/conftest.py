@@ -88,10 +88,12 @@ def crane_model_name(folder_name: str) -> str:
 
 @pytest.fixture(scope="session")
 def crane_fmu(project_build: Path):
-    """``crane_fmu("mechanics")``: that crane FMU, built from fmus/ by the project's build."""
+    """``crane_fmu("mechanics")``: that crane FMU, built from fmus/ by the project's build;
+    ``crane_fmu("mechanics", "3.0")``: its FMI 3.0 edition."""
 
-    def get(name: str) -> Path:
-        fmu = project_build / "fmus" / f"{crane_model_name(name)}.fmu"
+    def get(name: str, fmi_version: str = "2.0") -> Path:
+        folder = {"2.0": "fmus", "3.0": "fmi3"}[fmi_version]
+        fmu = project_build / folder / f"{crane_model_name(name)}.fmu"
         assert fmu.is_file(), f"build.py made no {fmu.name} (from fmus/{name})"
         return fmu
 

@@ -50,7 +50,9 @@ class _AttributedInteger(Integer):
 
 
 class _AttributedReal(Real):
-    """A pythonfmu Real that also writes ``unit``, ``min`` and ``max`` into modelDescription.xml."""
+    """A pythonfmu Real that also writes ``unit``, ``min`` and ``max`` into modelDescription.xml, and a
+    ``start`` that reads back as the same float64 (pythonfmu writes 16 significant digits: 3.3850000000000002,
+    a geometry default, would read back as 3.385)."""
 
     def __init__(self, name: str, unit: str, minimum: float | None, maximum: float | None, **kwargs: Any):
         super().__init__(name, **kwargs)
@@ -59,6 +61,8 @@ class _AttributedReal(Real):
     def to_xml(self) -> Element:
         node = super().to_xml()
         real = node.find("Real")
+        if self.start is not None:
+            real.set("start", exact_text(float(self.start)))
         for key, value in self.extra_attributes.items():
             if value is None or (isinstance(value, float) and not math.isfinite(value)):
                 continue

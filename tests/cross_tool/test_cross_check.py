@@ -26,7 +26,7 @@ from fmpy.util import read_csv, read_ref_opt_file, validate_result, validate_sig
 
 from master.fmu_cache import unpack_fmu
 
-from .conftest import CROSS_CHECK_MODELS, ROOT
+from .conftest import CRANE_MODELS, CROSS_CHECK_MODELS, ROOT
 
 SSV = "{http://ssp-standard.org/SSP1/SystemStructureParameterValues}"
 RELATIVE_TOLERANCE = 1e-9
@@ -57,9 +57,11 @@ def files(build: Path, model: str) -> dict[str, Path]:
     }
 
 
-def replay(build: Path, model: str, start_values: dict | None = None) -> np.ndarray:
-    """The FMU alone in fmpy, with the inputs of _in.csv and (by default) the start values of _start.ssv."""
+def replay(build: Path, model: str, start_values: dict | None = None, edition: str = "fmus") -> np.ndarray:
+    """The FMU alone in fmpy, with the inputs of _in.csv and (by default) the start values of _start.ssv;
+    ``edition="fmi3"``: its FMI 3.0 edition, with the files of the FMI 2.0 one."""
     paths = files(build, model)
+    paths["fmu"] = build / edition / paths["fmu"].name
     options = read_ref_opt_file(paths["opt"])
     reference = read_csv(paths["ref"])
     unpacked = unpack_fmu(paths["fmu"].read_bytes(), str(paths["fmu"]))  # a fixed folder: numba's cache
@@ -155,6 +157,28 @@ def test_the_fmu_alone_reproduces_its_reference(project_build, replays, model):
     assert outliers_that_differ(at_reference_times, reference) == {}
     worst = deviations(result, reference)
     assert max(worst.values()) <= RELATIVE_TOLERANCE, worst
+
+
+@pytest.fixture(scope="module")
+def fmi3_replays(project_build):
+    return {model: replay(project_build, model, edition="fmi3") for model in CRANE_MODELS}
+
+
+@pytest.mark.parametrize("model", CRANE_MODELS)
+def test_the_fmi3_edition_alone_reproduces_the_reference_bit_for_bit_as_its_twin(
+    project_build, replays, fmi3_replays, model
+):
+    """The FMI 3.0 edition replayed with its FMI 2.0 twin's cross-check inputs and start values passes the
+    same checks against the reference, and gives the twin's replay, every output at every step, exactly."""
+    reference = read_csv(files(project_build, model)["ref"])
+    result = fmi3_replays[model]
+    at_reference_times = result[np.searchsorted(result["time"], reference["time"])]
+    assert outliers_that_differ(at_reference_times, reference) == {}
+    assert max(deviations(result, reference).values()) <= RELATIVE_TOLERANCE
+    twin = replays[model]
+    assert result.dtype.names == twin.dtype.names
+    for name in result.dtype.names:
+        assert np.array_equal(result[name], twin[name]), name
 
 
 def test_the_spans_hold_the_first_mode_change(project_build):
