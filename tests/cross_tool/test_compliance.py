@@ -1,7 +1,8 @@
-"""Two FMI checkers find no problem in any FMU that build.py makes: ``fmpy validate`` (the model description
-against the FMI 2.0 schema and fmpy's rules) and ``fmutool -input X.fmu -check`` (fmu-manipulation-toolbox
-2.0: schema and semantic checks). Both run as a user runs them, as command lines; both reject an FMU with a
-Boolean output of continuous variability (the pythonfmu default that FMI 2.0 forbids)."""
+"""Two FMI checkers find no problem in any FMU that build.py makes, of either edition: ``fmpy validate`` (the
+model description against the FMI 2.0 or 3.0 schema and fmpy's rules) and ``fmutool -input X.fmu -check``
+(fmu-manipulation-toolbox 2.0: schema and semantic checks of both versions). Both run as a user runs them,
+as command lines; both reject an FMU with a Boolean output of continuous variability (the pythonfmu default
+that FMI 2.0 forbids, and FMI 3.0 as well)."""
 
 from __future__ import annotations
 
@@ -17,7 +18,11 @@ BIN = Path(sys.executable).parent
 
 
 def fmus_of(build: Path) -> list[Path]:
-    return sorted([*(build / "fmus").glob("*.fmu"), *(build / "examples").glob("*.fmu")])
+    return sorted(fmu for folder in ("fmus", "fmi3", "examples") for fmu in (build / folder).glob("*.fmu"))
+
+
+def fmi_version(fmu: Path) -> str:
+    return "3" if fmu.parent.name == "fmi3" else "2"
 
 
 def fmpy_validate(fmu: Path) -> subprocess.CompletedProcess:
@@ -32,11 +37,12 @@ def fmutool_check(fmu: Path) -> subprocess.CompletedProcess:
     )
 
 
-@pytest.fixture(scope="module")
-def broken_fmu(project_build, tmp_path_factory) -> Path:
-    """CraneController.fmu with its Boolean output pocv_open declared continuous."""
-    source = project_build / "fmus" / "CraneController.fmu"
-    target = tmp_path_factory.mktemp("broken") / source.name
+@pytest.fixture(scope="module", params=["fmus", "fmi3"])
+def broken_fmu(project_build, tmp_path_factory, request) -> Path:
+    """CraneController.fmu, of each edition, with its Boolean output pocv_open declared continuous."""
+    source = project_build / request.param / "CraneController.fmu"
+    target = tmp_path_factory.mktemp("broken") / request.param / source.name
+    target.parent.mkdir()
     with zipfile.ZipFile(source) as original, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as copy:
         for item in original.infolist():
             data = original.read(item.filename)
@@ -56,6 +62,7 @@ def broken_fmu(project_build, tmp_path_factory) -> Path:
 def test_fmpy_validate_finds_no_problem(project_build, broken_fmu):
     fmus = fmus_of(project_build)
     assert {"CraneController.fmu", "CraneHydraulics.fmu", "CraneMechanics.fmu"} <= {f.name for f in fmus}
+    assert sum(fmi_version(f) == "3" for f in fmus) == 4, "the FMI 3.0 edition is checked too"
     for fmu in fmus:
         process = fmpy_validate(fmu)
         assert process.returncode == 0 and "No problems found" in process.stdout, (fmu.name, process.stdout)
@@ -68,8 +75,9 @@ def test_fmutool_check_finds_no_problem(project_build, broken_fmu):
         process = fmutool_check(fmu)
         log = process.stdout + process.stderr
         assert process.returncode == 0, (fmu.name, log)
-        assert "This FMU seems to be compliant with FMI-2.0" in log, (fmu.name, log)
-        assert "No semantic error against the FMI-2 standard" in log, (fmu.name, log)
+        version = fmi_version(fmu)
+        assert f"This FMU seems to be compliant with FMI-{version}.0" in log, (fmu.name, log)
+        assert f"No semantic error against the FMI-{version} standard" in log, (fmu.name, log)
         assert not re.search(r"^(ERROR|WARNING)\b", log, re.MULTILINE), (fmu.name, log)
     rejected = fmutool_check(broken_fmu)
     assert rejected.returncode == 7, rejected.stdout + rejected.stderr  # fmutool's CHECK_FAILED
