@@ -123,8 +123,7 @@ class FixedStepAlgorithm:
         """
         try:
             for member in self.order:
-                member.slave.setup_experiment(start_time, stop_time)
-                member.slave.enter_initialization_mode()
+                member.slave.enter_initialization_mode(start_time, stop_time)
             for _ in self.order:
                 for member in self.order:
                     member.get_outputs()

@@ -1,10 +1,11 @@
 """Checkpoints of a run, and resuming a stopped or killed run from its last one.
 
 A checkpoint is ``checkpoint.json`` in the run's output folder: the master's step and time, the options the
-run was started with, every component's serialized FMU state (``fmi2SerializeFMUstate``, base64) and the
-size of ``results.csv`` up to the checkpoint's row. The writer process (:mod:`master.results_writer`) writes
-it atomically (a temporary file, then a rename) once every row before it is on disk, so the last checkpoint
-and the rows it counts always go together, whenever the run is killed.
+run was started with, every component's serialized FMU state (``fmi2SerializeFMUstate`` or
+``fmi3SerializeFMUState``, base64) and the size of ``results.csv`` up to the checkpoint's row. The writer
+process (:mod:`master.results_writer`) writes it atomically (a temporary file, then a rename) once every
+row before it is on disk, so the last checkpoint and the rows it counts always go together, whenever the run
+is killed.
 
 Resuming loads the same system with the same options, initialises it as a fresh run does, sets every FMU
 state of the checkpoint, reads the outputs again (the exchange buffers are the master's only other state:
@@ -63,8 +64,8 @@ def check_states_can_be_saved(system: System) -> None:
     if unable:
         names = ", ".join(f"{m.name} ({m.slave.source_label})" for m in unable)
         raise MasterError(
-            "checkpoints need FMUs that can serialize their state (canSerializeFMUstate); these cannot: "
-            + names,
+            "checkpoints need FMUs that can serialize their state (canSerializeFMUstate, in FMI 3.0 "
+            f"canSerializeFMUState); these cannot: {names}",
             file=system.file,
             component=unable[0].name,
         )

@@ -11,7 +11,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-from master.system_structure import NAMESPACES
+from master.system_structure import NAMESPACES, ssp_type_name
 
 FIXED_ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 SSC_TYPES = ("Real", "Integer", "Boolean", "String")
@@ -21,7 +21,9 @@ PARAMETER_SET_NAME = "initial"
 
 
 def connectors_of_fmu(fmu: Path) -> list[tuple[str, str, str]]:
-    """The (name, kind, type) of every input, output and parameter of an FMU, in its variable order.
+    """The (name, kind, type) of every input, output and parameter of an FMI 2.0 or 3.0 FMU, in its variable
+    order, with the SSP type names (an FMI 3.0 Float64 is Real, an Int32 Integer); variables of FMI 3.0 types
+    SSP has no name for (Float32, Int64...) are left out.
 
     SSP tools such as libcosim require each connected variable to be declared as a connector of its
     component; declaring all of them also documents the component's interface in the SSD.
@@ -30,8 +32,9 @@ def connectors_of_fmu(fmu: Path) -> list[tuple[str, str, str]]:
 
     connectors = []
     for variable in read_model_description(str(fmu)).modelVariables:
-        if variable.causality in ("input", "output", "parameter") and variable.type in SSC_TYPES:
-            connectors.append((variable.name, variable.causality, variable.type))
+        type_name = ssp_type_name(variable.type)
+        if variable.causality in ("input", "output", "parameter") and type_name in SSC_TYPES:
+            connectors.append((variable.name, variable.causality, type_name))
     return connectors
 
 

@@ -216,7 +216,8 @@ def parameter_space(content: Mapping[str, Any], file: str) -> ParameterSpace:
 
 @dataclass(frozen=True)
 class VariableInfo:
-    """What a sweep needs to know of a variable: its FMI type, causality and variability."""
+    """What a sweep needs to know of a variable: its type (the SSP name: an FMI 3.0 Float64 is Real, an Int32
+    Integer), causality and variability."""
 
     type_name: str
     causality: str
@@ -230,7 +231,7 @@ def settable_variables(system: str | Path) -> dict[str, dict[str, VariableInfo]]
     """
     from fmpy import read_model_description
 
-    from master.system_structure import load_system_structure
+    from master.system_structure import load_system_structure, ssp_type_name
 
     structure = load_system_structure(system)
     variables: dict[str, dict[str, VariableInfo]] = {}
@@ -246,7 +247,9 @@ def settable_variables(system: str | Path) -> dict[str, dict[str, VariableInfo]]
                 f"cannot read the FMU's modelDescription.xml ({error})", file=label, component=component.name
             ) from error
         variables[component.name] = {
-            variable.name: VariableInfo(variable.type, variable.causality, variable.variability)
+            variable.name: VariableInfo(
+                ssp_type_name(variable.type), variable.causality, variable.variability
+            )
             for variable in description.modelVariables
         }
     return variables

@@ -21,7 +21,7 @@ import numpy as np
 from master.errors import MasterError
 from master.fmu_cache import unpack_fmu
 from master.observer import Column
-from master.slave import FMI_TYPES, ExchangeBuffer, FmuSlave
+from master.slave import FMI_TYPES, ExchangeBuffer, FmuSlave, load_slave
 from master.system_structure import ComponentDescription, SystemStructure, parse_value
 
 
@@ -151,13 +151,15 @@ class System:
         else:
             label, data = f"{self.file}!{description.fmu_source}", description.fmu_bytes_loader()
         unpacked = unpack_fmu(data, label, description.name)
-        return FmuSlave(description.name, unpacked, label, echo_log=echo_log)
+        return load_slave(description.name, unpacked, label, echo_log=echo_log)
 
     def _apply_start_values(self, overrides: dict[str, str]) -> None:
         values: dict[tuple[str, str], tuple[object, str]] = {}
         for description in self.structure.components:
             for parameter in description.parameters.values():
-                variable = self.members[description.name].slave.variable(parameter.variable, parameter.origin)
+                slave = self.members[description.name].slave
+                variable = slave.variable(parameter.variable, parameter.origin)
+                slave.refuse_unsupported_type(variable, f"a start value from {parameter.origin}")
                 if variable.type_name != parameter.type_name:
                     raise MasterError(
                         f"the SSV gives a {parameter.type_name} value for a {variable.type_name} variable",
@@ -172,6 +174,7 @@ class System:
                 raise MasterError(f"--set {key}={text}: expected COMPONENT.VARIABLE=VALUE", file=self.file)
             self.structure.component(component)
             variable = self.members[component].slave.variable(name, "--set")
+            self.members[component].slave.refuse_unsupported_type(variable, "--set")
             try:
                 value = parse_value(text, variable.type_name)
             except ValueError as error:
@@ -218,7 +221,9 @@ class System:
                         component=component,
                         variable=name,
                     )
-                variable = self.members[component].slave.variable(name, self.file)
+                slave = self.members[component].slave
+                variable = slave.variable(name, self.file)
+                slave.refuse_unsupported_type(variable, f"connection {connection.describe()}")
                 if variable.causality != role:
                     raise MasterError(
                         f"connection {connection.describe()}: the {'start' if role == 'output' else 'end'}"

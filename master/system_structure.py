@@ -32,6 +32,15 @@ NAMESPACES = {
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
 }
 SSV_TYPES = ("Real", "Integer", "Boolean", "String")
+# FMI 3.0 types that are SSP (and FMI 2.0) types under another name (Boolean, String, Enumeration keep theirs)
+_SSP_NAMES_OF_FMI3_TYPES = {"Float64": "Real", "Int32": "Integer"}
+
+
+def ssp_type_name(fmi_type: str) -> str:
+    """The SSP type name (Real, Integer, Boolean, String, Enumeration) of an FMI 2.0 or FMI 3.0 variable type:
+    FMI 3.0 Float64 is Real and Int32 is Integer. An FMI 3.0 type with no SSP equivalent (Float32, Int8 to
+    UInt64 but Int32, Binary, Clock) keeps its name. The names of the two versions do not overlap."""
+    return _SSP_NAMES_OF_FMI3_TYPES.get(fmi_type, fmi_type)
 
 
 class MissingMemberError(MasterError):
