@@ -159,10 +159,10 @@ class FmuSlave:
     fmu_class: ClassVar[type]  # fmpy's binding
     instantiate_function: ClassVar[str]
     type_infixes: ClassVar[dict[str, str]]  # the master's type -> its name in fmi2Get<name>, fmi3Get<name>
-    value_types: ClassVar[dict[str, type]]  # the master's type -> the C type of a value
+    boolean_type: ClassVar[type]  # the C type of a Boolean value (Real is a double, Integer an int32)
     passes_value_count: ClassVar[bool]  # whether get and set take the number of values after the values
     # the FMU state functions: get, serialize, free, deserialize, set
-    state_functions: ClassVar[tuple[str, str, str, str, str]]
+    state_functions: ClassVar[tuple[str, ...]]
 
     def __init__(
         self, component: str, unpacked: Path, source_label: str, model_description, echo_log: bool = False
@@ -271,8 +271,11 @@ class FmuSlave:
             )
 
     def buffer(self, names: list[str], type_name: str) -> ExchangeBuffer:
+        value_type = {"Real": ctypes.c_double, "Integer": ctypes.c_int32, "Boolean": self.boolean_type}[
+            type_name
+        ]
         buffer = ExchangeBuffer(
-            type_name, names, [self.variables[n].value_reference for n in names], self.value_types[type_name]
+            type_name, names, [self.variables[n].value_reference for n in names], value_type
         )
         # the bound C functions, looked up once: the step loop then calls them directly
         buffer.set_function = f"{self.prefix}Set{self.type_infixes[type_name]}"
@@ -420,18 +423,10 @@ class Fmi2Slave(FmuSlave):
     fmu_class = FMU2Slave
     instantiate_function = "fmi2Instantiate"
     type_infixes: ClassVar[dict[str, str]] = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean"}
-    value_types: ClassVar[dict[str, type]] = {
-        "Real": ctypes.c_double,
-        "Integer": ctypes.c_int32,
-        "Boolean": ctypes.c_int32,
-    }
+    boolean_type = ctypes.c_int  # fmi2Boolean
     passes_value_count = False
-    state_functions = (
-        "fmi2GetFMUstate",
-        "fmi2SerializeFMUstate",
-        "fmi2FreeFMUstate",
-        "fmi2DeSerializeFMUstate",
-        "fmi2SetFMUstate",
+    state_functions = tuple(
+        f"fmi2{name}FMUstate" for name in ("Get", "Serialize", "Free", "DeSerialize", "Set")
     )
 
     def _make_callbacks(self) -> fmi2CallbackFunctions:
@@ -482,18 +477,10 @@ class Fmi3Slave(FmuSlave):
     fmu_class = FMU3Slave
     instantiate_function = "fmi3InstantiateCoSimulation"
     type_infixes: ClassVar[dict[str, str]] = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
-    value_types: ClassVar[dict[str, type]] = {
-        "Real": ctypes.c_double,
-        "Integer": ctypes.c_int32,
-        "Boolean": ctypes.c_bool,
-    }
+    boolean_type = ctypes.c_bool  # fmi3Boolean
     passes_value_count = True
-    state_functions = (
-        "fmi3GetFMUState",
-        "fmi3SerializeFMUState",
-        "fmi3FreeFMUState",
-        "fmi3DeserializeFMUState",
-        "fmi3SetFMUState",
+    state_functions = tuple(
+        f"fmi3{name}FMUState" for name in ("Get", "Serialize", "Free", "Deserialize", "Set")
     )
 
     def _refuse_unsupported_features(self) -> None:
