@@ -8,22 +8,38 @@ coupling; it is computed here independently, with scipy.signal.cont2discrete. Th
 System (examples/oscillator, parameters from the SSP's parameter binding):
     m x'' + c x' + k x = u,   u = kp (r - x) - kd x',   m = 1 kg, k = 100 N/m, c = 0.5 N s/m,
     kp = 50 N/m, kd = 5 N s/m, r = 0.05 m (bound in the SSD), x(0) = 0.1 m.
+
+Each test runs twice: on the example's FMI 2.0 FMUs and on their FMI 3.0 editions (tests/master/fmus,
+pythonfmu3) in a system of the same connections and binding.
 """
 
 from __future__ import annotations
 
 import itertools
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 from scipy.signal import cont2discrete
 
+from crane_build.examples import OSCILLATOR_CONNECTIONS
 from master import simulate
 
 MASS, STIFFNESS, DAMPING, X0 = 1.0, 100.0, 0.5, 0.1
 GAIN_P, GAIN_D, REFERENCE = 50.0, 5.0, 0.05
 STOP_TIME = 5.0
+
+
+@pytest.fixture(params=["fmi2", "fmi3"])
+def oscillator_system(request, example_fmus, fmi3_fmus, write_system) -> Path:
+    """The oscillator system: the example's .ssp (FMI 2.0), or the same system of the FMI 3.0 FMUs."""
+    if request.param == "fmi2":
+        return example_fmus["ssp"]
+    components = {"controller": fmi3_fmus["controller"], "plant": fmi3_fmus["plant"]}
+    return write_system(
+        components, OSCILLATOR_CONNECTIONS, parameters={"controller": {"position_reference": REFERENCE}}
+    )
 
 
 def sampled_recurrence(step_size: float, steps: int, policy: str) -> np.ndarray:
@@ -79,10 +95,8 @@ def test_continuous_solution_agrees_with_radau():
         ("jacobi", None, "previous"),
     ],
 )
-def test_cosimulation_is_the_exact_sampled_data_recurrence(example_fmus, coupling, order, policy):
-    result = simulate(
-        example_fmus["ssp"], stop_time=STOP_TIME, coupling=coupling, order=order, progress=False
-    )
+def test_cosimulation_is_the_exact_sampled_data_recurrence(oscillator_system, coupling, order, policy):
+    result = simulate(oscillator_system, stop_time=STOP_TIME, coupling=coupling, order=order, progress=False)
     assert result.status == "completed"
     steps = round(STOP_TIME / 1e-3)
     assert result.summary["steps"] == steps
@@ -92,19 +106,19 @@ def test_cosimulation_is_the_exact_sampled_data_recurrence(example_fmus, couplin
     np.testing.assert_allclose(result.column("plant.position"), expected, rtol=0, atol=1e-12)
 
 
-def test_parameter_binding_sets_the_steady_state(example_fmus):
+def test_parameter_binding_sets_the_steady_state(oscillator_system):
     """r = 0.05 m comes from the SSD binding; the static balance is k x = kp (r - x)."""
-    result = simulate(example_fmus["ssp"], stop_time=20.0, progress=False)
+    result = simulate(oscillator_system, stop_time=20.0, progress=False)
     steady_state = GAIN_P * REFERENCE / (STIFFNESS + GAIN_P)
     assert result.column("plant.position")[-1] == pytest.approx(steady_state, abs=1e-6)
 
 
 @pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
-def test_cosimulation_converges_to_the_continuous_loop_at_first_order(example_fmus, coupling):
+def test_cosimulation_converges_to_the_continuous_loop_at_first_order(oscillator_system, coupling):
     errors = []
     for step_size in (2e-3, 1e-3, 5e-4):
         result = simulate(
-            example_fmus["ssp"], stop_time=2.0, step_size=step_size, coupling=coupling, progress=False
+            oscillator_system, stop_time=2.0, step_size=step_size, coupling=coupling, progress=False
         )
         times = result.column("time")
         errors.append(np.max(np.abs(result.column("plant.position") - continuous_solution(times))))
