@@ -117,6 +117,13 @@ def test_real_integer_and_boolean_values_cross_versions_exactly(relay_system):
     assert "relay.wide" not in [c.label for c in result.columns]
 
 
+def test_a_string_parameter_of_an_fmi3_fmu_is_set(relay_system):
+    """fmi3SetString (with its number of values): the relay reports the length of its String label."""
+    result = simulate(relay_system(), stop_time=0.002, parameters={"relay.label": "crane"}, progress=False)
+    assert result.status == "completed", result.error
+    np.testing.assert_array_equal(result.column("relay.label_length"), [0, 5, 5])
+
+
 @pytest.mark.parametrize(
     ("mode", "expected"),
     [
