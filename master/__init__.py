@@ -1,4 +1,4 @@
-"""An fmpy-based co-simulation master for FMI 2.0 co-simulation FMUs wired by an SSP system file.
+"""An fmpy-based co-simulation master for FMI 2.0 and FMI 3.0 co-simulation FMUs wired by an SSP system file.
 
 Roles, one module each (after libcosim's layout): :mod:`master.system_structure` reads the SSP file,
 :mod:`master.slave` hosts one FMU through fmpy, :mod:`master.system` instantiates and connects the
