@@ -21,7 +21,8 @@ from fmpy import read_model_description
 from lxml import etree
 
 SSD = "{http://ssp-standard.org/SSP1/SystemStructureDescription}"
-TYPES = ("Real", "Integer", "Boolean")
+# the exchanged types, by their FMI 2.0 name (FMI 3.0's Float64 and Int32 are the same values)
+TYPES = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "Float64": "Real", "Int32": "Integer"}
 PROXY = "proxyfmu://localhost?file="
 
 
@@ -39,7 +40,7 @@ def outputs_of(system: Path) -> list[tuple[str, str, str, int]]:
             for variable in description.modelVariables:
                 if variable.causality == "output" and variable.type in TYPES:
                     outputs.append(
-                        (component.get("name"), variable.name, variable.type, variable.valueReference)
+                        (component.get("name"), variable.name, TYPES[variable.type], variable.valueReference)
                     )
     return outputs
 
@@ -51,7 +52,12 @@ def run_libcosim(system: Path, stop_time: float, step_size: float) -> list[list[
 
     log_output_level(CosimLogLevel.ERROR)
     nanoseconds = round(step_size * 1e9)
-    execution = CosimExecution.from_ssp_file(ssp_path=str(system), step_size=nanoseconds)
+    try:
+        execution = CosimExecution.from_ssp_file(ssp_path=str(system), step_size=nanoseconds)
+    except AssertionError as error:  # libcosimpy's message does not say why; libcosim's last error does
+        from libcosimpy._internal import get_last_error_message
+
+        raise RuntimeError(f"libcosim cannot load {system}: {get_last_error_message()}") from error
     observer = CosimObserver.create_last_value()
     execution.add_observer(observer)
     index = {info.name.decode(): info.index for info in execution.slave_infos()}

@@ -96,12 +96,17 @@ def completed(process: subprocess.CompletedProcess) -> bool:
 
 
 def read_ecos_csv(path: Path) -> dict[str, np.ndarray]:
-    """ecos' CSV (``iterations, time, component::variable[TYPE], ...``) as ``component.variable`` columns."""
+    """ecos' CSV (``iterations, time, component::variable[TYPE], ...``) as ``component.variable`` columns.
+
+    Every line ends with a comma. ecos leaves the cells of an FMI 3.0 FMU's independent variable empty (it
+    does not read it): empty columns are left out."""
     lines = path.read_text().splitlines()
-    header = [name.strip() for name in lines[0].split(",") if name.strip()]
-    rows = [[cell.strip() for cell in line.split(",") if cell.strip()] for line in lines[1:]]
+    header = [name.strip() for name in lines[0].split(",")]
+    rows = [[cell.strip() for cell in line.split(",")] for line in lines[1:]]
     columns = {}
     for index, name in enumerate(header):
+        if not name or not rows[0][index]:
+            continue
         if name in ("iterations", "time"):
             key = name
         else:
@@ -118,12 +123,14 @@ def number(cell: str) -> float:
 
 
 @pytest.mark.slow
-def test_ecos_cli_runs_the_crane_without_python_set_up(project_build, build_script, ecos, tmp_path):
-    """crane.ssp as build.py writes it, with the benchmark scenario's parameters bound too (the ecos command
-    line has no --set), for the first 6 s: the boom rests until the trajectory starts at 4 s, then rises."""
+@pytest.mark.parametrize("edition", ["fmus", "fmi3"])
+def test_ecos_cli_runs_the_crane_without_python_set_up(project_build, build_script, ecos, tmp_path, edition):
+    """crane.ssp (or crane-fmi3.ssp) as build.py writes it, with the benchmark scenario's parameters bound too
+    (the ecos command line has no --set), for the first 6 s: the boom rests until the trajectory starts at
+    4 s, then rises. The FMI 3.0 edition's library is linked to libpython the same way."""
     stop_time = 6.0
     system = build_script.build_crane_ssp(
-        project_build / "fmus", tmp_path / "crane.ssp", load_scenario("benchmark").parameters
+        project_build / edition, tmp_path / "crane.ssp", load_scenario("benchmark").parameters
     )
     process, csv = run_ecos(ecos, system, stop_time, tmp_path / "run")
     assert completed(process), (process.returncode, process.stdout[-3000:] + process.stderr[-3000:])
