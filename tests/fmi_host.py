@@ -1,7 +1,8 @@
-"""Small FMI 2.0 co-simulation hosts for tests and benchmarks: one FMU instance through fmpy, by name.
+"""Small co-simulation hosts for tests and benchmarks: one FMU instance through fmpy, by name.
 
-:class:`FmuInstance` uses fmpy's wrappers and sees the raw status of each ``doStep`` (fmpy's own wrapper
-raises on fmi2Discard, which hides the code a test wants to check). :class:`RobustFmu` calls the C functions
+:class:`FmuInstance` (FMI 2.0) and :class:`Fmu3Instance` (FMI 3.0) use fmpy's wrappers and see the raw
+status of each ``doStep`` (fmpy's own wrapper raises on fmi2Discard, which hides the code a test wants to
+check). :class:`RobustFmu` calls the C functions
 for everything, returns every raw status and keeps every log message through a logger callback of its own
 (the robustness suite and ``benchmarks/long_run.py``); :class:`Port` gives it preallocated access to a group
 of variables for long loops.
@@ -269,10 +270,10 @@ class Port:
         return self.array.copy()
 
 
-class Fmu3Instance:
+class Fmu3Instance(FmuInstance):
     """An instantiated FMI 3.0 co-simulation FMU through fmpy (``fmpy.fmi3.FMU3Slave``), with the interface of
-    :class:`FmuInstance` (``start``, ``step`` returning the raw fmi3Status, ``get``, ``set``, ``close``) and
-    its log in :attr:`messages` ((status, text), oldest first)."""
+    :class:`FmuInstance` (its ``step`` returns the raw fmi3Status) and its log in :attr:`messages`
+    ((status, text), oldest first)."""
 
     def __init__(self, fmu: Path, name: str = "instance", unzipped: str | Path | None = None) -> None:
         from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
@@ -291,28 +292,9 @@ class Fmu3Instance:
             modelIdentifier=self.description.coSimulation.modelIdentifier,
             instanceName=name,
         )
-        self.fmu.instantiate(loggingOn=True, logMessage=log)
+        self.fmu.instantiate(loggingOn=True, logMessage=log)  # start: fmi3EnterInitializationMode at t = 0
         self._step_results = (fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64())
         self._closed = False
-
-    def set(self, **values: float | int | bool | str) -> None:
-        """Set variables by name, each with the FMI function of its type."""
-        for name, value in values.items():
-            variable = self.variables[name]
-            getattr(self.fmu, f"set{variable.type}")([variable.valueReference], [value])
-
-    def get(self, *names: str) -> list:
-        """Values of variables by name."""
-        return [
-            getattr(self.fmu, f"get{self.variables[name].type}")([self.variables[name].valueReference])[0]
-            for name in names
-        ]
-
-    def start(self, **values: float | int | bool | str) -> None:
-        """Enter initialisation mode, set start values, exit initialisation mode."""
-        self.fmu.enterInitializationMode(startTime=0.0)
-        self.set(**values)
-        self.fmu.exitInitializationMode()
 
     def step(self, time: float, step_size: float = 1e-3, **inputs: float | int | bool) -> int:
         """Set inputs, take one step, return the raw fmi3Status code."""
@@ -321,9 +303,3 @@ class Fmu3Instance:
         return self.fmu._functions["fmi3DoStep"](
             self.fmu.component, time, step_size, True, event, terminate, early, last
         )
-
-    def close(self) -> None:
-        if not self._closed:
-            self._closed = True
-            self.fmu.terminate()
-            self.fmu.freeInstance()

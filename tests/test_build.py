@@ -7,13 +7,15 @@ functions."""
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
 import pytest
 from fmpy.validation import validate_fmu
 
-from tests.shared_run import run_build_script
+from tests.shared_run import ROOT, run_build_script
 
 
 def built_files(folder: Path) -> dict[str, Path]:
@@ -136,21 +138,39 @@ def test_each_fmu_holds_the_package_loader_module_imported_first(built):
         assert [alias.name for alias in first.names] == [f"{module}_environment"], path.name
 
 
-def test_the_command_line_builds_what_the_package_builds(built, tmp_path):
-    from crane_build.crane_system import build_crane_ssp
-    from crane_build.examples import build_examples
-    from crane_build.fmu import build_fmu, crane_fmu_sources
+# The package's functions, called as a program of their own: building needs pythonfmu and pythonfmu3 from
+# the environment, and a test process that has loaded FMUs imports them from an FMU's resources folder.
+PACKAGE_BUILD = """
+import sys
+from pathlib import Path
+from crane_build.crane_system import build_crane_ssp
+from crane_build.examples import build_examples
+from crane_build.fmu import build_fmu, crane_fmu_sources
+out = Path(sys.argv[1])
+made = [
+    build_fmu(script, files, out / folder, fmi_version)
+    for script, files in crane_fmu_sources().values()
+    for fmi_version, folder in (("2.0", "fmus"), ("3.0", "fmi3"))
+]
+made += build_examples(out / "examples")
+for folder, system in (("fmus", "crane.ssp"), ("fmi3", "crane-fmi3.ssp")):
+    crane = build_crane_ssp(out / folder, out / system)
+    made += [] if crane is None else [crane]
+print("\\n".join(path.relative_to(out).as_posix() for path in made))
+"""
 
-    made = [
-        build_fmu(script, files, tmp_path / folder, fmi_version)
-        for script, files in crane_fmu_sources().values()
-        for fmi_version, folder in (("2.0", "fmus"), ("3.0", "fmi3"))
-    ]
-    made += build_examples(tmp_path / "examples")
-    for folder, system in (("fmus", "crane.ssp"), ("fmi3", "crane-fmi3.ssp")):
-        crane = build_crane_ssp(tmp_path / folder, tmp_path / system)
-        made += [] if crane is None else [crane]
-    names = [path.relative_to(tmp_path).as_posix() for path in made]
+
+def test_the_command_line_builds_what_the_package_builds(built, tmp_path):
+    process = subprocess.run(
+        [sys.executable, "-c", PACKAGE_BUILD, str(tmp_path)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=900,
+        check=False,
+    )
+    assert process.returncode == 0, process.stderr[-3000:]
+    names = process.stdout.split()
     assert sorted(names) == sorted(built)
-    for name, path in zip(names, made, strict=True):
-        assert path.read_bytes() == built[name].read_bytes(), name
+    for name in names:
+        assert (tmp_path / name).read_bytes() == built[name].read_bytes(), name

@@ -62,10 +62,11 @@ import math
 import operator
 import sys
 from typing import Any, ClassVar
+from xml.etree.ElementTree import Element, SubElement
 
 import numpy as np
 
-__all__ = ["CraneFmu", "ModelError", "exact_text", "samples_in_step"]
+__all__ = ["CraneFmu", "ModelError", "NumberAttributes", "fmi_get", "fmi_set", "samples_in_step"]
 
 _STATE_FORMAT = "crane-fmu-state/1"
 # what a get of an unknown value reference returns, by the Python type of the variable's start value
@@ -147,6 +148,68 @@ def exact_text(value: float) -> str:
     return text[:-2] if text.endswith(".0") else text
 
 
+class NumberAttributes:
+    """Mixin of an edition's Real (Float64) and Integer (Int32) variable classes: ``start``, ``unit``, ``min``
+    and ``max`` written so that they read back as the values the FMU uses (pythonfmu and pythonfmu3 write 16
+    significant digits: a geometry default of 3.3850000000000002 would read back as 3.385); infinite bounds
+    are left out. ``number_element`` finds the element that carries them (FMI 2.0: the Real or Integer child
+    of the ScalarVariable; FMI 3.0: the variable's own element)."""
+
+    integer: ClassVar[bool] = False
+
+    def __init__(self, name: str, unit: str, minimum: float | None, maximum: float | None, **kwargs: Any):
+        super().__init__(name, **kwargs)
+        self.attributes = (unit, minimum, maximum)
+
+    def number_element(self, node: Element) -> Element:
+        return node
+
+    def to_xml(self) -> Element:
+        node = super().to_xml()
+        element = self.number_element(node)
+        unit, minimum, maximum = self.attributes
+        text = (lambda value: str(int(value))) if self.integer else (lambda value: exact_text(float(value)))
+        if self.start is not None:
+            element.set("start", text(self.start))
+        if unit:
+            element.set("unit", unit)
+        for key, value in (("min", minimum), ("max", maximum)):
+            if value is not None and math.isfinite(value):
+                element.set(key, text(value))
+        return node
+
+
+def fmi_get(type_name: str, convert: Any = None) -> Any:
+    """The get function of an edition for ``type_name`` (``get_real = fmi_get("Real")``), with each value
+    passed through ``convert`` (bool, str) if given."""
+    if convert is None:
+
+        def get(self: CraneFmu, vrs: list[int]) -> list:
+            return self._get(type_name, vrs)
+
+    else:
+
+        def get(self: CraneFmu, vrs: list[int]) -> list:
+            return [convert(value) for value in self._get(type_name, vrs)]
+
+    return get
+
+
+def fmi_set(type_name: str, convert: Any = None) -> Any:
+    """The set function of an edition for ``type_name``, the values passed through ``convert`` if given."""
+    if convert is None:
+
+        def set_values(self: CraneFmu, vrs: list[int], values: list) -> None:
+            self._set(type_name, vrs, values)
+
+    else:
+
+        def set_values(self: CraneFmu, vrs: list[int], values: list) -> None:
+            self._set(type_name, vrs, [convert(value) for value in values])
+
+    return set_values
+
+
 def _encode(value: Any) -> Any:
     if isinstance(value, np.ndarray):
         return {"ndarray": value.tolist(), "dtype": str(value.dtype), "shape": list(value.shape)}
@@ -191,6 +254,11 @@ class CraneFmu:
 
     # set by the edition
     TYPE_NAMES: ClassVar[dict[type, str]] = {}  # the FMI type of each Python type of a start value
+    VARIABLE_TYPES: ClassVar[dict[type, Any]] = {}  # the variable class of each Python type of a start value
+    CAUSALITY: ClassVar[dict[str, Any]] = {}  # the FMI enum of "parameter", "input", "output", "independent"
+    VARIABILITY: ClassVar[dict[str, Any]] = {}  # ... of "fixed", "tunable", "continuous", "discrete"
+    INITIAL_EXACT: ClassVar[Any] = None  # the FMI enum of initial="exact"
+    STATE_FLAGS: ClassVar[tuple[str, ...]] = ()  # the names of the FMU state capability flags
     FMI: ClassVar[str] = "fmi"  # the prefix of the FMI function names in messages ("fmi2", "fmi3")
     ERROR: ClassVar[Any] = 3  # the FMI version's log statuses (an Fmi2Status or an Fmi3Status)
     WARNING: ClassVar[Any] = 1
@@ -281,18 +349,32 @@ class CraneFmu:
         minimum: float | None,
         maximum: float | None,
     ) -> None:
-        """Set ``self.<name>`` and register the variable.
+        """Set ``self.<name>`` and register the variable, an object of the edition's variable class.
 
         ``causality`` is ``parameter``, ``input``, ``output`` or ``independent``; ``variability`` is
-        ``fixed``, ``tunable``, ``continuous`` or ``discrete``: the edition turns them into its FMI enums.
+        ``fixed``, ``tunable``, ``continuous`` or ``discrete``: the edition's tables turn them into its FMI
+        enums. Outputs are ``initial="exact"`` (so that ``fmpy validate`` accepts the FMU); the slave class
+        reads their start from the attribute when it writes modelDescription.xml.
         """
         kind = type(start)
         if kind not in self.TYPE_NAMES:
             raise TypeError(f"{name}: start value of unsupported type {kind.__name__}")
         setattr(self, name, start)
-        variable = self._new_variable(
-            name, start, causality, variability, unit, description, minimum, maximum
-        )
+        keywords: dict[str, Any] = {
+            "causality": self.CAUSALITY[causality],
+            "variability": self.VARIABILITY[variability],
+        }
+        if description:
+            keywords["description"] = description
+        if causality == "output":
+            keywords["initial"] = self.INITIAL_EXACT
+        if causality in ("input", "parameter"):
+            keywords["start"] = start
+        if kind in (float, int):  # the NumberAttributes classes
+            number_unit = unit if kind is float else ""
+            variable = self.VARIABLE_TYPES[kind](name, number_unit, minimum, maximum, **keywords)
+        else:
+            variable = self.VARIABLE_TYPES[kind](name, **keywords)
         if kind is float and unit:
             self._units.add(unit)
         self.register_variable(variable)
@@ -308,23 +390,31 @@ class CraneFmu:
                 self._fixed_parameters.add(reference)
         self._variable_units[name] = unit
 
-    def _new_variable(
-        self,
-        name: str,
-        start: Any,
-        causality: str,
-        variability: str,
-        unit: str,
-        description: str,
-        minimum: float | None,
-        maximum: float | None,
-    ) -> Any:  # pragma: no cover - the edition's
-        """The edition's variable object for a declaration (registered by :meth:`_declare`)."""
-        raise NotImplementedError
-
     def log_warning(self, message: str) -> None:
         """Log ``message`` with the FMI version's warning status."""
         self.log(message, self.WARNING)
+
+    def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
+        """The slave class's model description with the FMU state flags, the variable-step flag and the
+        UnitDefinitions our units need, without a build timestamp (optional, and it would make two builds of
+        the same sources differ). The flags are set on the CoSimulation element here too: pythonfmu3 0.3.4
+        writes canHandleVariableCommunicationStepSize from the wrong option."""
+        flags = {
+            **{flag: True for flag in self.STATE_FLAGS},
+            "canHandleVariableCommunicationStepSize": self.can_handle_variable_step,
+            **(model_options or {}),
+        }
+        root = super().to_xml(flags)
+        root.attrib.pop("generationDateAndTime", None)
+        co_simulation = root.find("CoSimulation")
+        for flag, value in flags.items():
+            co_simulation.set(flag, str(value).lower())
+        if self._units:
+            definitions = Element("UnitDefinitions")
+            for unit in sorted(self._units):
+                SubElement(definitions, "Unit", {"name": unit})
+            root.insert(list(root).index(co_simulation) + 1, definitions)
+        return root
 
     # ----------------------------------------------------------------------------------------------------
     # Hooks for subclasses

@@ -51,7 +51,13 @@ def test_the_editions_declare_the_same_variables(crane_fmu, name):
     assert declared(three) == declared(two)
     description = read_model_description(str(three))
     assert description.fmiVersion == "3.0" and description.coSimulation is not None
-    assert description.modelName == read_model_description(str(two)).modelName
+    twin = read_model_description(str(two))
+    assert (description.modelName, description.description, description.author) == (
+        twin.modelName,
+        twin.description,
+        twin.author,
+    )
+    assert description.description and description.author
     time = description.modelVariables[0]
     assert (time.name, time.causality, time.type, time.unit, time.valueReference) == (
         "time",
