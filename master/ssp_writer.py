@@ -99,7 +99,10 @@ def system_structure_xml(
                 "        </ssd:ParameterBindings>",
             ]
         lines.append("      </ssd:Component>")
-    lines += ["    </ssd:Elements>", "    <ssd:Connections>"]
+    connections = list(connections)
+    lines.append("    </ssd:Elements>")
+    if connections:  # the schema wants at least one Connection in a Connections element
+        lines.append("    <ssd:Connections>")
     for start, end in connections:
         start_element, start_connector = start.split(".", 1)
         end_element, end_connector = end.split(".", 1)
@@ -108,7 +111,9 @@ def system_structure_xml(
             f"startConnector={quoteattr(start_connector)} endElement={quoteattr(end_element)} "
             f"endConnector={quoteattr(end_connector)}/>"
         )
-    lines += ["    </ssd:Connections>", "  </ssd:System>"]
+    if connections:
+        lines.append("    </ssd:Connections>")
+    lines.append("  </ssd:System>")
     if stop_time is not None:
         lines.append(f'  <ssd:DefaultExperiment startTime="0" stopTime="{stop_time!r}"/>')
     lines.append("</ssd:SystemStructureDescription>")

@@ -123,14 +123,12 @@ def number(cell: str) -> float:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("edition", ["fmus", "fmi3"])
-def test_ecos_cli_runs_the_crane_without_python_set_up(project_build, build_script, ecos, tmp_path, edition):
-    """crane.ssp (or crane-fmi3.ssp) as build.py writes it, with the benchmark scenario's parameters bound too
-    (the ecos command line has no --set), for the first 6 s: the boom rests until the trajectory starts at
-    4 s, then rises. The FMI 3.0 edition's library is linked to libpython the same way."""
+def test_ecos_cli_runs_the_crane_without_python_set_up(project_build, build_script, ecos, tmp_path):
+    """crane.ssp as build.py writes it, with the benchmark scenario's parameters bound too (the ecos command
+    line has no --set), for the first 6 s: the boom rests until the trajectory starts at 4 s, then rises."""
     stop_time = 6.0
     system = build_script.build_crane_ssp(
-        project_build / edition, tmp_path / "crane.ssp", load_scenario("benchmark").parameters
+        project_build / "fmus", tmp_path / "crane.ssp", load_scenario("benchmark").parameters
     )
     process, csv = run_ecos(ecos, system, stop_time, tmp_path / "run")
     assert completed(process), (process.returncode, process.stdout[-3000:] + process.stderr[-3000:])
@@ -147,6 +145,36 @@ def test_ecos_cli_runs_the_crane_without_python_set_up(project_build, build_scri
         worst[column.label] = float(np.max(np.abs(mine - other) - 1e-12 * np.abs(mine)))
     assert max(worst.values()) <= PRINTED, {k: v for k, v in worst.items() if v > PRINTED}
     assert np.ptp(theirs["mechanics.boom_angle"]) > 0.3  # the boom rose: the controller ran its trajectory
+
+
+@pytest.mark.slow
+def test_ecos_cli_runs_an_fmi3_fmu_without_python_set_up(project_build, ecos, tmp_path):
+    """The FMI 3.0 edition is linked to libpython the same way: its mechanics alone (the boom released at
+    -0.3 rad with no cylinder force falls onto its lower end stop), 1 s in the ecos command line in the clean
+    environment, agrees with our master to the printed 6 decimals. One FMU shows it: the link and the
+    environment module are the same for every FMU of the edition (crane_build/python_environment.py)."""
+    from master.ssp_writer import connectors_of_fmu, system_structure_xml, write_ssp
+
+    fmu = project_build / "fmi3" / "CraneMechanics.fmu"
+    ssd = system_structure_xml(
+        "mechanics",
+        {"mechanics": f"resources/{fmu.name}"},
+        [],
+        parameters={"mechanics": {"initial_boom_angle": -0.3}},
+        connectors={"mechanics": connectors_of_fmu(fmu)},
+    )
+    system = write_ssp(tmp_path / "mechanics-fmi3.ssp", ssd, {f"resources/{fmu.name}": fmu})
+    process, csv = run_ecos(ecos, system, 1.0, tmp_path / "run")
+    assert completed(process), (process.returncode, process.stdout[-3000:] + process.stderr[-3000:])
+    assert "Loading FMI version 3" in process.stdout + process.stderr
+    theirs = read_ecos_csv(csv)
+    ours = simulate(system, stop_time=1.0, coupling="jacobi", progress=False)
+    rows = len(ours.values)
+    assert ours.status == "completed" and len(theirs["time"]) >= rows
+    for column in ours.columns:
+        mine, other = ours.column(column.label), theirs[column.label][:rows]
+        assert np.max(np.abs(mine - other) - 1e-12 * np.abs(mine)) <= PRINTED, column.label
+    assert np.ptp(theirs["mechanics.boom_angle"]) > 0.1  # it fell
 
 
 def without_libpython(fmu: Path, target: Path) -> Path:
