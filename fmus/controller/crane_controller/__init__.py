@@ -4,15 +4,15 @@ One module per concept: ``trajectories`` (section 7.1), ``position_controllers``
 ``pressure_feedback`` (HPPF, 7.4.1), ``feedforward`` (VFF 7.2, FFF/PFF 11.3), ``pressure_controllers``
 (chapter 8), ``mode_logic`` (Tables 9.1, 9.2, 11.1), ``linear_plant`` (the design models of chapters 6-8),
 ``discretisation`` (continuous design to difference equation) and ``supervisor``, which composes them:
-``Supervisor(ControllerSettings(...)).step(Measurements(...)) -> Commands``. ``numba_cache`` clears the
-compiled functions when any source (the shared modules included) changed.
+``Supervisor(ControllerSettings(...)).step(Measurements(...)) -> Commands``. ``numba_cache`` keeps the
+compiled functions in a folder named by the content of all sources (the shared modules included).
 """
 
 from pathlib import Path
 
-from .numba_cache import refresh_numba_cache
+from .numba_cache import set_up_numba_cache
 
-refresh_numba_cache(Path(__file__).resolve().parent)
+set_up_numba_cache(Path(__file__).resolve().parent)
 
 from .supervisor import Commands, ControllerError, ControllerSettings, Measurements, Supervisor  # noqa: E402
 

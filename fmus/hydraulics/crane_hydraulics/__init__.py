@@ -4,16 +4,16 @@ Modules, one concept each: ``parameters`` (the parameter table), ``oil_propertie
 ``motor``, ``pump``, ``valves``, ``accumulator``, ``chambers``, ``circuit`` (state derivative and Jacobian),
 ``integrator`` (SDIRK2), ``energy``, ``equilibrium`` (rest states) and ``simulation`` (the model object).
 
-The compiled kernels are cached by numba next to the sources. numba checks only the file of each cached
-function, not the files it calls (a changed parameter index in parameters.py would go unnoticed), so this
-package removes its whole numba cache whenever any of its sources changed (``numba_cache``).
+numba checks only the file of each cached function, not the files it calls (a changed parameter index in
+parameters.py would go unnoticed), so this package caches its compiled kernels in a folder named by the
+content of all its sources, shared by every copy of it (``numba_cache``).
 """
 
 from pathlib import Path
 
-from .numba_cache import refresh_numba_cache
+from .numba_cache import set_up_numba_cache
 
-refresh_numba_cache(Path(__file__).resolve().parent)
+set_up_numba_cache(Path(__file__).resolve().parent)
 
 from .simulation import (  # noqa: E402 - after the cache check
     OUTPUT_NAMES,

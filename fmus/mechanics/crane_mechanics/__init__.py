@@ -3,14 +3,14 @@
 Modules, one concept each: ``boom_geometry`` (the cylinder triangle, shared with the controller),
 ``parameters``, ``inertia``, ``friction``, ``end_stops``, ``energy``, ``equilibrium``, ``boom_dynamics``
 (equations of motion and the compiled integrator) and ``model`` (the object the FMU drives).
-``numba_cache`` clears the compiled kernels when any source (the shared geometry included) changed.
+``numba_cache`` keeps the compiled kernels in a folder named by the content of all sources (geometry too).
 """
 
 from pathlib import Path
 
-from .numba_cache import refresh_numba_cache
+from .numba_cache import set_up_numba_cache
 
-refresh_numba_cache(Path(__file__).resolve().parent)
+set_up_numba_cache(Path(__file__).resolve().parent)
 
 from .boom_geometry import BoomGeometry  # noqa: E402 - after the cache check
 from .equilibrium import static_cylinder_force, static_spring_angle  # noqa: E402

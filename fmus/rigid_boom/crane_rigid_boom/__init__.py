@@ -8,9 +8,9 @@ package, not copied) plus ``rigid_boom``, the reduced equation of motion and its
 
 from pathlib import Path
 
-from .numba_cache import refresh_numba_cache
+from .numba_cache import set_up_numba_cache
 
-refresh_numba_cache(Path(__file__).resolve().parent)
+set_up_numba_cache(Path(__file__).resolve().parent)
 
 from .parameters import BoomParameters  # noqa: E402 - after the cache check
 from .rigid_boom import RigidBoom, rigid_holding_force  # noqa: E402
