@@ -139,7 +139,7 @@ def timed_loop(system_file: Path, parameters: dict[str, str], steps: int) -> dic
     try:
         algorithm = FixedStepAlgorithm(system, STEP, "gauss-seidel")
         algorithm.initialize(0.0, steps * STEP)
-        recorder = Recorder(system.columns, steps)
+        recorder = Recorder(system.columns, steps + 1)  # the start row and one a step
         algorithm.prepare_recording(recorder)
         algorithm.record(recorder, 0.0)
         clock = time.perf_counter
