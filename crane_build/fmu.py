@@ -25,7 +25,7 @@ import zipfile
 from pathlib import Path
 
 from crane_build import ROOT
-from crane_build.python_environment import bind_to_python_environment
+from crane_build.python_environment import LINUX_BINARIES, bind_to_python_environment
 from master.ssp_writer import FIXED_ZIP_TIME
 
 
@@ -45,7 +45,6 @@ _EDITIONS = {
     "2.0": ("fmi2", "Fmi2Edition", "pythonfmu", "Fmi2Slave"),
     "3.0": ("fmi3", "Fmi3Edition", "pythonfmu3", "Fmi3Slave"),
 }
-_LINUX_BINARIES = ("binaries/linux64/", "binaries/x86_64-linux/")  # FMI 2.0, FMI 3.0
 
 
 def build_fmu(script: Path, project_files: list[Path], destination: Path, fmi_version: str = "2.0") -> Path:
@@ -57,11 +56,12 @@ def build_fmu(script: Path, project_files: list[Path], destination: Path, fmi_ve
     if fmi_version not in _EDITIONS:
         raise ValueError(f"fmi_version = {fmi_version!r}; allowed: {', '.join(FMI_VERSIONS)}")
     destination.mkdir(parents=True, exist_ok=True)
+    tree = ast.parse(script.read_text(encoding="utf-8"))
     with tempfile.TemporaryDirectory(prefix="crane-build-") as scratch:
-        model = _crane_model(script)
+        model = _crane_model(tree, script)
         if model is None:
             slave_script, files = script, list(project_files)
-            fmi_version = "3.0" if _EDITIONS["3.0"][3] in _base_names(script) else "2.0"
+            fmi_version = "3.0" if _EDITIONS["3.0"][3] in _base_names(tree) else "2.0"
         else:
             slave_script = Path(scratch) / "script" / edition_script_name(script, fmi_version)
             slave_script.parent.mkdir()
@@ -83,9 +83,8 @@ def _builder(fmi_version: str):
     return FmuBuilder
 
 
-def _base_names(script: Path) -> set[str]:
-    """The names of the base classes of the classes defined in ``script``."""
-    tree = ast.parse(script.read_text(encoding="utf-8"))
+def _base_names(tree: ast.Module) -> set[str]:
+    """The names of the base classes of the classes a script (parsed: ``tree``) defines."""
     return {
         base.id
         for node in tree.body
@@ -95,10 +94,9 @@ def _base_names(script: Path) -> set[str]:
     }
 
 
-def _crane_model(script: Path) -> tuple[str, str] | None:
-    """The model class and the package of ``fmu_support`` of a crane model script, or None for a slave
-    script (one whose classes do not derive from ``CraneFmu`` directly)."""
-    tree = ast.parse(script.read_text(encoding="utf-8"))
+def _crane_model(tree: ast.Module, script: Path) -> tuple[str, str] | None:
+    """The model class and the package of ``fmu_support`` of a crane model script (parsed: ``tree``), or
+    None for a slave script (one whose classes do not derive from ``CraneFmu`` directly)."""
     package = next(
         (
             node.module.rpartition(".")[0]
@@ -153,7 +151,7 @@ def make_reproducible(source: Path, target: Path) -> None:
     """Rewrite an FMU with sorted entries, fixed times and modes, no date, and a content-derived GUID."""
     with zipfile.ZipFile(source) as archive:
         entries = {name: archive.read(name) for name in archive.namelist() if not name.endswith("/")}
-    if not any(name.startswith(_LINUX_BINARIES) for name in entries):
+    if not any(name.startswith(LINUX_BINARIES) for name in entries):
         raise RuntimeError(
             f"{source.name} has no Linux binary: pythonfmu was imported from an FMU's resources folder "
             "(a process that has loaded Python FMUs shares their modules); build in a fresh process"

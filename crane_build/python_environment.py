@@ -39,6 +39,7 @@ def environment_hook(record: str) -> str:
 # also holds the other edition's boundary module (fmu_fmi2.py, fmu_fmi3.py: one package content serves both
 # editions in one process), which imports the other slave package but is never imported by this FMU.
 SLAVE_PACKAGES = ("pythonfmu", "pythonfmu3")
+LINUX_BINARIES = ("binaries/linux64/", "binaries/x86_64-linux/")  # the Linux library's folder: FMI 2.0, 3.0
 
 
 def python_environment_record(requires: list[str], slave_package: str = "pythonfmu") -> dict:
@@ -121,8 +122,7 @@ def bind_to_python_environment(entries: dict[str, bytes]) -> None:
     entries[script] = import_first(entries[script].decode("utf-8"), hook).encode("utf-8")
     library = shared_libpython()
     if library is not None:
-        linux = ("binaries/linux64/", "binaries/x86_64-linux/")  # FMI 2.0, FMI 3.0
-        for name in [n for n in entries if n.startswith(linux) and n.endswith(".so")]:
+        for name in [n for n in entries if n.startswith(LINUX_BINARIES) and n.endswith(".so")]:
             entries[name] = link_libpython(entries[name], library)
 
 

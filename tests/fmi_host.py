@@ -24,6 +24,7 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
     fmi2StepFinishedTYPE,
 )
+from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
 
 from master.fmu_cache import unpack_fmu
 
@@ -42,19 +43,24 @@ def unpacked_folder(fmu: Path) -> Path:
 class FmuInstance:
     """An instantiated FMU: ``start(**values)``, ``step(time, **inputs)``, ``get(*names)``, ``close()``."""
 
+    fmu_class: type = FMU2Slave  # fmpy's binding of the FMI version
+
     def __init__(self, fmu: Path, name: str = "instance", unzipped: str | Path | None = None) -> None:
         self.description = read_model_description(str(fmu))
         self.variables = {v.name: v for v in self.description.modelVariables}
         directory = str(unzipped) if unzipped is not None else extract(str(fmu))
-        self.fmu = FMU2Slave(
+        self.fmu = self.fmu_class(
             guid=self.description.guid,
             unzipDirectory=directory,
             modelIdentifier=self.description.coSimulation.modelIdentifier,
             instanceName=name,
         )
+        self._instantiate()
+        self._closed = False
+
+    def _instantiate(self) -> None:
         self.fmu.instantiate(loggingOn=True)
         self.fmu.setupExperiment(startTime=0.0)
-        self._closed = False
 
     def set(self, **values: float | int | bool | str) -> None:
         """Set variables by name, each with the FMI function of its type."""
@@ -275,26 +281,17 @@ class Fmu3Instance(FmuInstance):
     :class:`FmuInstance` (its ``step`` returns the raw fmi3Status) and its log in :attr:`messages`
     ((status, text), oldest first)."""
 
-    def __init__(self, fmu: Path, name: str = "instance", unzipped: str | Path | None = None) -> None:
-        from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
+    fmu_class = FMU3Slave
 
-        self.description = read_model_description(str(fmu))
-        self.variables = {v.name: v for v in self.description.modelVariables}
+    def _instantiate(self) -> None:
+        """fmi3InstantiateCoSimulation with a log callback (:meth:`start` enters initialisation at t = 0)."""
         self.messages: list[tuple[int, str]] = []
 
         def log(environment: Any, status: int, category: bytes, message: bytes) -> None:
             self.messages.append((int(status), message.decode("utf-8", "replace") if message else ""))
 
-        directory = str(unzipped) if unzipped is not None else extract(str(fmu))
-        self.fmu = FMU3Slave(
-            guid=self.description.guid,
-            unzipDirectory=directory,
-            modelIdentifier=self.description.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
-        self.fmu.instantiate(loggingOn=True, logMessage=log)  # start: fmi3EnterInitializationMode at t = 0
+        self.fmu.instantiate(loggingOn=True, logMessage=log)
         self._step_results = (fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64())
-        self._closed = False
 
     def step(self, time: float, step_size: float = 1e-3, **inputs: float | int | bool) -> int:
         """Set inputs, take one step, return the raw fmi3Status code."""

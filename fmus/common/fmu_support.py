@@ -226,8 +226,8 @@ class CraneFmu:
     """Base class of the crane FMUs: declarations, input and parameter checks, failure handling, FMU state.
 
     In an FMU class's bases an edition class (``Fmi2Edition``, ``Fmi3Edition``) and the version's pythonfmu
-    slave class follow it; the edition provides :data:`TYPE_NAMES`, :data:`FMI`, the log statuses,
-    :meth:`_new_variable`, the get and set functions under their FMI names and ``to_xml``.
+    slave class follow it; the edition provides the tables below (types, variable classes, enums, state
+    flags, the FMI prefix and log statuses) and the get and set functions under their FMI names.
 
     Class attributes a subclass may set:
 
@@ -279,7 +279,6 @@ class CraneFmu:
         type_names = self.TYPE_NAMES.values()
         self._settable: dict[str, dict[int, str]] = {name: {} for name in type_names}
         self._readable: dict[str, dict[int, operator.attrgetter]] = {name: {} for name in type_names}
-        self._type_of: dict[int, type] = {}  # the Python type of each value reference's start value
         self._fixed_parameters: set[int] = set()  # value references: not settable after initialisation
         # value-reference lists a host gets or sets each step, each with its compiled reader or names
         self._list_readers: dict[str, dict[tuple[int, ...], Any]] = {t: {} for t in self._readable}
@@ -380,7 +379,6 @@ class CraneFmu:
         self.register_variable(variable)
         type_name = self.TYPE_NAMES[kind]
         reference = variable.value_reference
-        self._type_of[reference] = kind
         self._readable[type_name][reference] = operator.attrgetter(name)
         if causality in ("input", "parameter"):
             self._settable[type_name][reference] = name
@@ -621,15 +619,12 @@ class CraneFmu:
                 self._list_readers[type_name][key] = read
             return read(self)
         unknown = [vr for vr in vrs if vr not in readers]
+        placeholder = _PLACEHOLDERS[next(kind for kind, name in self.TYPE_NAMES.items() if name == type_name)]
         self._wrong_state(
             f"refused to get value references {unknown}: {self._not_a_variable(unknown, type_name)}; "
-            f"returned {self._placeholder(type_name)!r} for them"
+            f"returned {placeholder!r} for them"
         )
-        return [readers[vr](self) if vr in readers else self._placeholder(type_name) for vr in vrs]
-
-    def _placeholder(self, type_name: str) -> Any:
-        kind = next(kind for kind, name in self.TYPE_NAMES.items() if name == type_name)
-        return _PLACEHOLDERS[kind]
+        return [readers[vr](self) if vr in readers else placeholder for vr in vrs]
 
     def _not_a_variable(self, vrs: list[int], type_name: str) -> str:
         """Why each value reference is no variable of ``type_name``, and the value references that exist."""
@@ -639,7 +634,8 @@ class CraneFmu:
             if variable is None:
                 reasons.append(f"{vr} is no variable")
             else:
-                reasons.append(f"{vr} is {variable.name}, a {self.TYPE_NAMES[self._type_of[vr]]}")
+                its_type = next(name for name, readers in self._readable.items() if vr in readers)
+                reasons.append(f"{vr} is {variable.name}, a {its_type}")
         return f"{', '.join(reasons)} (this FMU has {type_name} value references {self._ranges(type_name)})"
 
     def _ranges(self, type_name: str) -> str:
