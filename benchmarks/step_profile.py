@@ -21,6 +21,7 @@ is printed, to keep other processes' load out of it. Nothing is asserted.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import math
 import os
@@ -47,8 +48,16 @@ def fastest(run: Callable[[int], None], steps: int) -> float:
 
 
 def new_slave(cls: type):
-    """An instance of a pythonfmu slave class, initialised as a host would, without the FMI layer."""
-    slave = cls(instance_name="profile", resources=str(ROOT / "build"), visible=False, logger=None)
+    """An FMI 2.0 instance of a crane FMU class, initialised as a host would, without the FMI layer.
+
+    The class is put on pythonfmu's Fmi2Slave the way the build's edition script does (crane_build/fmu.py).
+    """
+    from pythonfmu import Fmi2Slave
+
+    package = cls.__module__.removesuffix("_fmu")
+    edition = importlib.import_module(f"{package}.fmu_fmi2").Fmi2Edition
+    slave_class = type(cls.__name__, (cls, edition, Fmi2Slave), {})
+    slave = slave_class(instance_name="profile", resources=str(ROOT / "build"), visible=False, logger=None)
     slave.enter_initialization_mode()
     slave.exit_initialization_mode()
     return slave

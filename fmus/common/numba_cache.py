@@ -8,43 +8,27 @@ geometry formula, a parameter index) keeps its cached machine code after that ot
 
 So each crane package calls :func:`set_up_numba_cache` first thing in its ``__init__``. It registers with
 numba a cache locator for the package's files whose folder is named by a hash of all of the package's
-sources (the shared modules linked into it included): ``<root>/numba/<package>-<hash>``, where ``<root>`` is
-``$CRANE_COSIM_CACHE``, else ``$XDG_CACHE_HOME/crane-cosim``, else ``~/.cache/crane-cosim`` (the master's FMU
-cache root, docs/master.md). Every copy of the same package content then shares one compiled cache, and a
-changed source gets a new, empty folder. The locator uses numba's cache machinery
-(``numba.core.caching``: its CacheImpl's locator list; the source stamps must be content hashes, as they are
-in numba 0.68, so that copies in other folders agree); where it cannot be registered or the folder cannot be
-written, numba caches next to the sources as before, and then the
+sources (the shared modules linked into it included): ``<root>/numba/<package>-<hash>``
+(``package_cache.py``, which also keeps the start-up solvers' solutions). Every copy of the same package
+content then shares one compiled cache, and a changed source gets a new, empty folder. The locator uses
+numba's cache machinery (``numba.core.caching``: its CacheImpl's locator list; the source stamps must be
+content hashes, as they are in numba 0.68, so that copies in other folders agree); where it cannot be
+registered or the folder cannot be written, numba caches next to the sources as before, and then the
 package's in-tree cache is removed whenever any of its sources changed.
 """
 
 from __future__ import annotations
 
-import hashlib
 import os
 from pathlib import Path
+
+from .package_cache import package_cache_folder, sources_digest
 
 
 def set_up_numba_cache(package_folder: Path) -> None:
     """Share the compiled kernels of the package in ``package_folder`` by its content (see the module)."""
-    digest = _sources_digest(package_folder)
-    shared = _cache_root() / "numba" / f"{package_folder.name}-{digest[:24]}"
-    if not _register_locator(package_folder, shared):
-        _refresh_in_tree_cache(package_folder, digest)
-
-
-def _sources_digest(package_folder: Path) -> str:
-    digest = hashlib.sha256()
-    for source in sorted(package_folder.glob("*.py")):
-        digest.update(source.name.encode())
-        digest.update(source.read_bytes())
-    return digest.hexdigest()
-
-
-def _cache_root() -> Path:
-    if os.environ.get("CRANE_COSIM_CACHE"):
-        return Path(os.environ["CRANE_COSIM_CACHE"])
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "crane-cosim"
+    if not _register_locator(package_folder, package_cache_folder(package_folder, "numba")):
+        _refresh_in_tree_cache(package_folder, sources_digest(package_folder))
 
 
 def _register_locator(package_folder: Path, shared: Path) -> bool:

@@ -30,7 +30,8 @@ start, so reruns are bit-identical.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import astuple, dataclass, field
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -58,6 +59,7 @@ from .leakage_estimation import (
 )
 from .mode_logic import Mode, ModeLogic, SwitchingSettings
 from .oil_properties import effective_bulk_modulus
+from .package_cache import cached_solution
 from .position_controllers import POSITION_CONTROLLER_DESIGNS, PositionController
 from .pressure_controllers import PRESSURE_CONTROLLER_DESIGNS, PressureController
 from .pressure_feedback import (
@@ -91,6 +93,8 @@ _length_rate_per_angle = njit(cache=True)(length_rate_per_angle)
 # The shared eq 4.26 is a numba function with default arguments; called from Python its dispatch costs about
 # 60 us, its plain-Python original 0.8 us. The controller calls it from Python, so it uses the original.
 _bulk_modulus = getattr(effective_bulk_modulus, "py_func", effective_bulk_modulus)
+
+_PACKAGE_FOLDER = Path(__file__).absolute().parent  # whose cache keeps the calibrated cruise velocities
 
 _OPEN_LOOP, _POSITION, _HOLDING, _PRESSURE, _REOPENING, _AFTER_HOLD, _SAFE = (int(m) for m in Mode)
 
@@ -309,18 +313,19 @@ class Supervisor:
         if settings.trajectory in (0, 1):
             timings = BenchmarkTimings(static_hold=settings.static_hold_duration)
             peak_speed = BENCHMARK_PEAK_MOTOR_SPEEDS[settings.trajectory]
-            cruise_velocity = None
-            if settings.hold_angle != HIGH_ANGLE:
-                # The cruise velocity stays the one calibrated on the full benchmark (-0.3 -> +0.4 rad), so a
-                # hold elsewhere changes where the boom stops, not how fast it moves (a short move cruises
-                # slower, see trajectories._move_knots).
-                calibrated = BenchmarkTrajectory(
-                    peak_speed, self.geometry.position_per_angle, timings=timings
-                )
-                cruise_velocity = calibrated.cruise_velocity
+            per_angle = self.geometry.position_per_angle  # dx/dtheta1 (eq 4.41)
+            # The cruise velocity is the one calibrated on the full benchmark (-0.3 -> +0.4 rad), also for a
+            # hold elsewhere, which changes where the boom stops, not how fast it moves (a short move cruises
+            # slower, see trajectories._move_knots). Solved once, then read from the package's cache.
+            cruise_velocity = cached_solution(
+                _PACKAGE_FOLDER,
+                "benchmark-cruise-velocity",
+                (peak_speed, *astuple(timings), LOW_ANGLE, HIGH_ANGLE, *self._triangle),
+                lambda: [BenchmarkTrajectory(peak_speed, per_angle, timings=timings).cruise_velocity],
+            )[0]
             return BenchmarkTrajectory(
                 peak_speed,
-                self.geometry.position_per_angle,
+                per_angle,
                 start_angle=settings.start_angle,
                 high_angle=settings.hold_angle,
                 timings=timings,

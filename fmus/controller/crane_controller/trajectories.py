@@ -36,7 +36,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
 
 from .rig_constants import (
     BOOM_ANGLE_MAX,
@@ -274,6 +273,8 @@ class BenchmarkTrajectory:
         for the default angles); that guess is checked on the profile, and brentq on the full profile takes
         over if the check fails.
         """
+        from scipy.optimize import brentq, minimize_scalar  # only here (a quarter of a second to import)
+
         target = self.peak_motor_speed
         low, high = sorted((self._low, self._high))
         steepest = minimize_scalar(

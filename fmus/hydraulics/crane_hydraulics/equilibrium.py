@@ -7,17 +7,21 @@ line, and the pilot volume sits at p_A (spool open). With the POCVs closed the c
 motor stands still, and the pump lines, the pilot volume and the accumulator share one pressure.
 
 The rest state solves the circuit equations themselves (circuit.state_derivative = 0), so it is consistent
-with the model to the solver's tolerance.
+with the model to the solver's tolerance. A rest state with the POCVs open is solved once for its inputs and
+then read from the package's cache (``package_cache.cached_solution``): the same numbers, without importing
+scipy.optimize.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 from numba import njit
-from scipy.optimize import brentq, fsolve
 
 from . import circuit
 from .circuit import STATE_COUNT
+from .package_cache import cached_solution
 from .parameters import PISTON_AREA, PUMP_DISPLACEMENT, PUMP_VOLUMETRIC_EFFICIENCY, ROD_SIDE_AREA
 from .simulation import MOTOR_ACCELERATION, MOTOR_SPEED, STATE_SIZE
 
@@ -26,6 +30,7 @@ __all__ = ["REST_IMBALANCE_TOLERANCE", "equilibrium_state"]
 # [rad/s] the largest net inflow of a pump line at rest, as the motor speed that would deliver it (the
 # leakage-compensating speed is about 1 rad/s per unit of pump_leakage_multiplier)
 REST_IMBALANCE_TOLERANCE = 1.0e-9
+_PACKAGE_FOLDER = Path(__file__).absolute().parent  # whose cache keeps the solved rest states
 
 
 @njit(cache=True)
@@ -68,6 +73,28 @@ def equilibrium_state(
         y[circuit.SPOOL_POSITION] = 0.0
         state[:STATE_COUNT] = y
         return state
+
+    inputs = (parameters, cylinder_force, cylinder_position, accumulator_pressure)
+    pressures_and_speed = cached_solution(
+        _PACKAGE_FOLDER,
+        "rest-state",
+        inputs,
+        lambda: _solve_open_rest_state(parameters, cylinder_force, cylinder_position, accumulator_pressure),
+    )
+    state[:STATE_COUNT] = pressures_and_speed[:STATE_COUNT]
+    state[MOTOR_SPEED] = pressures_and_speed[STATE_COUNT]
+    state[MOTOR_ACCELERATION] = 0.0
+    return state
+
+
+def _solve_open_rest_state(
+    parameters: np.ndarray, cylinder_force: float, cylinder_position: float, accumulator_pressure: float
+) -> list[float]:
+    """The circuit state (circuit.STATE_COUNT values) and the motor speed at rest with the POCVs open."""
+    from scipy.optimize import brentq, fsolve  # only here: a cached rest state needs no solver
+
+    piston_area = parameters[PISTON_AREA]
+    rod_area = parameters[ROD_SIDE_AREA]
 
     def build(pressure_B: float, speed: float) -> np.ndarray:
         pressure_A = (cylinder_force + pressure_B * rod_area) / piston_area
@@ -124,7 +151,4 @@ def equilibrium_state(
     low, high = pressure_B - 1.0e4, pressure_B + 1.0e4
     if b_balance(low) * b_balance(high) < 0.0:
         pressure_B = brentq(b_balance, low, high, xtol=1e-9, rtol=1e-15)
-    state[:STATE_COUNT] = build(pressure_B, speed)
-    state[MOTOR_SPEED] = speed
-    state[MOTOR_ACCELERATION] = 0.0
-    return state
+    return [*build(pressure_B, speed), speed]
