@@ -144,3 +144,17 @@ def test_open_loop_steps():
     step = 50.0 * RAD_PER_S_PER_RPM
     assert [open_loop_speed(t) for t in (5.0, 15.0, 25.0, 35.0, 45.0)] == [0.0, step, 0.0, -step, 0.0]
     assert step == pytest.approx(5.23599, rel=1e-5)
+
+
+def test_sample_with_acceleration_is_sample_and_acceleration_bit_for_bit(benchmark, tmp_path):
+    # The rigid-boom reference pressure reads all three in one search of the knots (supervisor.py); they must
+    # be the numbers sample() and acceleration() give, at every sample, at the knots and outside the profile.
+    knots = benchmark.profile._times
+    times = [*np.arange(-0.01, benchmark.duration + 0.5, 1e-3), *knots, *(np.nextafter(knots, 100.0))]
+    user = read_trajectory_file(_write(tmp_path, "0,-0.3,0\n1,-0.2,0.2\n2.5,-0.1,-0.1\n", "v.csv"))
+    for trajectory in (benchmark, user):
+        for time in times:
+            angle, velocity, acceleration = trajectory.sample_with_acceleration(float(time))
+            assert (angle, velocity) == trajectory.sample(float(time)), time
+            assert acceleration == trajectory.acceleration(float(time)), time
+    assert benchmark.sample_with_acceleration(knots[1] + 0.1)[2] != 0.0  # inside a ramp: not trivially 0

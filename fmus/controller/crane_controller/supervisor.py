@@ -372,20 +372,25 @@ class Supervisor:
 
         # Reference (section 7.1) and its cylinder-position form (eq 4.39, 4.41).
         trajectory = self.trajectory
+        angular_acceleration_reference = 0.0  # read only where the reference pressure is used
         if trajectory is None:
             angle_reference, angular_velocity_reference = angle, 0.0
             hold_requested = False
         else:
-            angle_reference, angular_velocity_reference = trajectory.sample(time)
+            if self._uses_reference_pressure:
+                angle_reference, angular_velocity_reference, angular_acceleration_reference = (
+                    trajectory.sample_with_acceleration(time)
+                )
+            else:
+                angle_reference, angular_velocity_reference = trajectory.sample(time)
             hold_requested = settings.hold_request_from_trajectory and trajectory.holding_requested(time)
         ab, ac, offset = self._triangle
         commands.boom_angle_reference = angle_reference
         commands.cylinder_position_reference = (
             _cylinder_length(angle_reference, ab, ac, offset) - self._cylinder_min_length
         )
-        cylinder_velocity_reference = (
-            _length_rate_per_angle(angle_reference, ab, ac, offset) * angular_velocity_reference
-        )
+        lever_arm_reference = _length_rate_per_angle(angle_reference, ab, ac, offset)  # dx/dtheta1 (eq 4.41)
+        cylinder_velocity_reference = lever_arm_reference * angular_velocity_reference
         angle_error = angle_reference - angle
         active_holding = measurements.active_holding and not hold_requested
         angular_velocity = self.angular_velocity.update(angle)
@@ -426,7 +431,13 @@ class Supervisor:
         hppf_input = p_a
         # Options beyond the thesis (reference_pressure.py): p_A,ref of a rigid boom along the reference.
         if self._uses_reference_pressure and (mode == _POSITION or mode == _AFTER_HOLD or mode == _REOPENING):
-            reference_pressure = self._reference_pressure(time, measurements.pressure_b)
+            reference_pressure = settings.rigid_boom.chamber_pressure(
+                angle_reference,
+                angular_velocity_reference,
+                angular_acceleration_reference,
+                lever_arm_reference,
+                measurements.pressure_b,
+            )
             commands.pressure_reference = reference_pressure
             if settings.reference_pressure_feedback:
                 hppf_input = p_a - reference_pressure
@@ -500,11 +511,10 @@ class Supervisor:
 
     def _reference_pressure(self, time: float, rod_side_pressure: float) -> float:
         """p_A,ref [Pa] of the rigid-boom model along the reference at ``time`` (reference_pressure.py)."""
-        trajectory = self.trajectory
-        angle, velocity = trajectory.sample(time)
+        angle, velocity, acceleration = self.trajectory.sample_with_acceleration(time)
         lever_arm = _length_rate_per_angle(angle, *self._triangle)
         return self.settings.rigid_boom.chamber_pressure(
-            angle, velocity, trajectory.acceleration(time), lever_arm, rod_side_pressure
+            angle, velocity, acceleration, lever_arm, rod_side_pressure
         )
 
     def _position_control(

@@ -119,6 +119,24 @@ class AccelerationRampProfile:
         fraction = (time - times[i]) / (times[i + 1] - times[i])
         return self._accelerations[i] + fraction * (self._accelerations[i + 1] - self._accelerations[i])
 
+    def sample_with_acceleration(self, time: float) -> tuple[float, float, float]:
+        """(theta1, theta1_dot, theta1_ddot) at ``time``: :meth:`sample` and :meth:`acceleration` in one
+        search of the knots, the same numbers bit for bit."""
+        times = self._times
+        if time <= times[0]:
+            return self._angles[0], 0.0, 0.0
+        if time >= times[-1]:
+            return self._angles[-1], self._velocities[-1], 0.0
+        i = bisect.bisect_right(times, time) - 1
+        h = times[i + 1] - times[i]
+        tau = time - times[i]
+        a0 = self._accelerations[i]
+        a1 = self._accelerations[i + 1]
+        slope = (a1 - a0) / h
+        velocity = self._velocities[i] + a0 * tau + 0.5 * slope * tau * tau
+        angle = self._angles[i] + self._velocities[i] * tau + 0.5 * a0 * tau * tau + slope * tau**3 / 6.0
+        return angle, velocity, a0 + tau / h * (a1 - a0)
+
     def evaluate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Vectorised :meth:`sample`: angles [rad] and velocities [rad/s] at ``times`` [s]."""
         knots = np.array(self._times)
@@ -312,6 +330,10 @@ class BenchmarkTrajectory:
         """theta1_ddot_ref [rad/s^2] at ``time`` [s]."""
         return self.profile.acceleration(time)
 
+    def sample_with_acceleration(self, time: float) -> tuple[float, float, float]:
+        """(theta1_ref, theta1_dot_ref, theta1_ddot_ref) at ``time`` [s]: sample and acceleration in one."""
+        return self.profile.sample_with_acceleration(time)
+
     def holding_requested(self, time: float) -> bool:
         """True inside the static-hold window (passive holding wanted)."""
         return self.hold_window[0] <= time < self.hold_window[1]
@@ -355,6 +377,11 @@ class TabulatedTrajectory:
             return 0.0
         i = bisect.bisect_right(times, time) - 1
         return (self._velocities[i + 1] - self._velocities[i]) / (times[i + 1] - times[i])
+
+    def sample_with_acceleration(self, time: float) -> tuple[float, float, float]:
+        """(theta1, theta1_dot, theta1_ddot) at ``time`` [s]: :meth:`sample` and :meth:`acceleration`."""
+        angle, velocity = self.sample(time)
+        return angle, velocity, self.acceleration(time)
 
     def holding_requested(self, time: float) -> bool:
         """A user trajectory has no hold window of its own."""
