@@ -44,7 +44,7 @@ def add_run(commands: argparse._SubParsersAction) -> Handler:
         help=f"exit with {EXIT_DEMANDS_NOT_MET} if the run completed but its hold cycle did not, or it "
         "missed a hard demand (mean error <= 1 mm, max <= 10 mm, drop at reopening < 1 mm)",
     )
-    add_run_options(run, "default: the scenario's")
+    add_run_options(run, ("the scenario's", "the scenario's", "the scenario's"))
     return run_scenario_command
 
 

@@ -70,20 +70,21 @@ class AddCommand(Protocol):
     def __call__(self, commands: argparse._SubParsersAction) -> Handler: ...
 
 
-def add_run_options(command: argparse.ArgumentParser, defaults_from: str) -> None:
-    """The options that ``simulate`` and ``run`` share; ``defaults_from`` names where defaults come from."""
+def add_run_options(command: argparse.ArgumentParser, defaults: tuple[str, str, str]) -> None:
+    """The options that ``simulate`` and ``run`` share; ``defaults`` says what the stop time, the step size
+    and the coupling are when not given (for example ``("the scenario's", "the scenario's", ...)``)."""
+    stop_time, step_size, coupling = defaults
     command.add_argument(
-        "--stop-time", type=float, default=None, help=f"simulated end time [s] ({defaults_from})"
+        "--stop-time", type=float, default=None, help=f"simulated end time [s] (default: {stop_time})"
     )
     command.add_argument(
-        "--step-size", type=float, default=None, help=f"communication step [s] ({defaults_from})"
+        "--step-size", type=float, default=None, help=f"communication step [s] (default: {step_size})"
     )
     command.add_argument(
         "--coupling",
         choices=COUPLINGS,
         default=None,
-        help="gauss-seidel (components in SSD order) or jacobi (as libcosim and ecos); "
-        f"default: {defaults_from}",
+        help=f"gauss-seidel (components in SSD order) or jacobi (as libcosim and ecos); default: {coupling}",
     )
     command.add_argument(
         "--fmu",
@@ -127,7 +128,7 @@ def build_parser_and_handlers() -> tuple[argparse.ArgumentParser, dict[str, Hand
     simulate.add_argument(
         "system", help="the system: an .ssp archive, or an .ssd file with its FMUs beside it"
     )
-    add_run_options(simulate, "default: the SSD's stop time, 0.001 s, gauss-seidel")
+    add_run_options(simulate, ("the SSD's stop time", "0.001 s", "gauss-seidel"))
     simulate.add_argument(
         "--start-time", type=float, default=None, help="simulated start time [s] (default 0)"
     )

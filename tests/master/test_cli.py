@@ -342,3 +342,35 @@ def test_a_reader_that_goes_away_ends_the_master_quietly_with_141():
     _, error = process.communicate(timeout=120)
     assert process.returncode == EXIT_BROKEN_PIPE, error
     assert b"Traceback" not in error
+
+
+@pytest.mark.parametrize(
+    ("command", "defaults"),
+    [
+        ("simulate", ("the SSD's stop time", "0.001 s", "gauss-seidel")),
+        ("run", ("the scenario's", "the scenario's", "the scenario's")),
+    ],
+)
+def test_help_names_each_option_default_once(command, defaults):
+    process = subprocess.run(
+        [sys.executable, "-m", "master", command, "--help"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+        env={"COLUMNS": "400", "PATH": "/usr/bin:/bin"},
+    )
+    entries: dict[str, str] = {}  # option -> its whole help text (argparse wraps it onto further lines)
+    option = None
+    for line in process.stdout.splitlines():
+        if line.startswith("  -"):
+            option = line.split()[0].rstrip(",")
+            entries[option] = line
+        elif option is not None and line.startswith("     "):
+            entries[option] += " " + line.strip()
+        else:
+            option = None
+    for option, default in zip(("--stop-time", "--step-size", "--coupling"), defaults, strict=True):
+        text = " ".join(entries[option].split())
+        assert text.count("default") == 1 and f"default: {default}" in text, text
