@@ -199,7 +199,17 @@ class System:
             if variable.type_name == "String":
                 slave.set_string(name, str(value))
                 continue
-            buffer = slave.buffer([name], variable.type_name)
+            type_name = variable.type_name
+            if type_name == "Enumeration":  # FMI 2.0 sets an enumeration as an Integer
+                if slave.fmi_version != "2.0":
+                    raise MasterError(
+                        "cannot be set: FMI 3.0 Enumeration variables (64-bit) are not supported",
+                        file=origin,
+                        component=component,
+                        variable=name,
+                    )
+                type_name = "Integer"
+            buffer = slave.buffer([name], type_name)
             buffer.view[0] = value
             slave.set_values(buffer)
 

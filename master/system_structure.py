@@ -320,11 +320,12 @@ def parse_value(text: str, type_name: str) -> Any:
         if math.isnan(value):  # it would flow into the results as NaN; an infinity may be a meant limit
             raise ValueError(f"{text!r} is not a number (NaN)")
         return value
-    if type_name == "Integer":
+    if type_name in ("Integer", "Enumeration"):
         try:
             return int(text)
         except ValueError:
-            raise ValueError(f"{text!r} is not an integer") from None
+            what = "an integer" if type_name == "Integer" else "an integer (the value of an enumeration item)"
+            raise ValueError(f"{text!r} is not {what}") from None
     if type_name == "Boolean":
         lowered = text.strip().lower()
         if lowered in ("true", "1"):

@@ -9,10 +9,13 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
+import re
 import signal
 import subprocess
 import sys
 import time
+import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -374,3 +377,45 @@ def test_help_names_each_option_default_once(command, defaults):
     for option, default in zip(("--stop-time", "--step-size", "--coupling"), defaults, strict=True):
         text = " ".join(entries[option].split())
         assert text.count("default") == 1 and f"default: {default}" in text, text
+
+
+def with_enumeration(fmu: Path, folder: Path) -> Path:
+    """ProbeSource.fmu with its Integer parameter fail_mode declared an FMI 2.0 Enumeration (1 discard,
+    2 raise): FMI 2.0 sets an enumeration through fmi2SetInteger, which the FMU's code serves as before."""
+    with zipfile.ZipFile(fmu) as archive:
+        entries = {name: archive.read(name) for name in archive.namelist()}
+    description = entries["modelDescription.xml"].decode()
+    types = (
+        '<TypeDefinitions><SimpleType name="FailMode"><Enumeration>'
+        '<Item name="discard" value="1"/><Item name="raise" value="2"/>'
+        "</Enumeration></SimpleType></TypeDefinitions>"
+    )
+    first_after = r"<(LogCategories|DefaultExperiment|ModelVariables)"
+    description, count = re.subn(first_after, types + r"<\1", description, count=1)
+    assert count == 1  # in the schema's order: before these
+    description, count = re.subn(
+        r'(<ScalarVariable name="fail_mode"[^>]*>\s*)<Integer ',
+        r'\1<Enumeration declaredType="FailMode" ',
+        description,
+    )
+    assert count == 1
+    entries["modelDescription.xml"] = description.encode()
+    target = folder / "EnumerationSource.fmu"
+    with zipfile.ZipFile(target, "w") as archive:
+        for name, data in entries.items():
+            archive.writestr(name, data)
+    return target
+
+
+def test_set_of_an_enumeration(probe_fmus, write_system, run_cli, tmp_path):
+    """--set gives an FMI 2.0 Enumeration its item's value; a name instead is refused, naming the variable."""
+    source = with_enumeration(probe_fmus["source"], tmp_path)
+    system = write_system({"source": source, "sink": probe_fmus["sink"]}, PROBE_CONNECTIONS)
+    arguments = ("simulate", system, "--stop-time", "0.5", "--set", "source.fail_at_time=0.25")
+    process = run_cli(*arguments, "--set", "source.fail_mode=2", "--out", tmp_path / "raise")
+    assert process.returncode == EXIT_FAILED and "fmi2Fatal" in process.stderr, process.stderr  # 2: raise
+    process = run_cli(*arguments, "--set", "source.fail_mode=1", "--out", tmp_path / "discard")
+    assert process.returncode == EXIT_FAILED and "fmi2Discard" in process.stderr, process.stderr
+    process = run_cli(*arguments, "--set", "source.fail_mode=raise", "--out", tmp_path / "name")
+    assert process.returncode == EXIT_BAD_INPUT, process.stderr
+    assert "fail_mode" in process.stderr and "'raise' is not an integer" in process.stderr
