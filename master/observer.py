@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import collections
 import fcntl
+import io
 import json
 import os
 import select
@@ -277,27 +278,33 @@ def read_results(path: str | Path) -> ResultsFile:
     """Read a results.csv the master wrote, also while a run writes it or after it was killed.
 
     A run killed while it wrote may leave its last line without its newline: that line is ignored
-    (``torn_line_ignored``), every line before it is whole. Integer and Boolean columns read as floats,
-    as the recorder holds them; Reals read back bit for bit.
+    (``torn_line_ignored``), every line before it is whole. Lines a run appends while this reads are not
+    read: the file is read up to its last newline when the call started. Integer and Boolean columns read
+    as floats, as the recorder holds them; Reals read back bit for bit. The rows are parsed from the file
+    in chunks (numpy's loadtxt), so the memory needed is that of the array, not of the file's text.
     """
     path = Path(path)
-    text = path.read_text(encoding="utf-8")
-    complete, _, rest = text.rpartition("\n")
-    if not complete and not rest:
-        raise MasterError("the results file is empty", file=str(path))
-    if not complete:
-        raise MasterError("the results file has no complete header line", file=str(path))
-    header, _, body = complete.partition("\n")
-    labels = [name.strip('"') for name in header.split(",")]
-    if body:
-        values = np.loadtxt(body.splitlines(), delimiter=",", dtype=np.float64, ndmin=2)
-    else:
-        values = np.zeros((0, len(labels)))
+    with path.open("rb") as file:
+        newlines, last = 0, b""
+        for chunk in iter(lambda: file.read(1 << 22), b""):
+            newlines += chunk.count(b"\n")
+            last = chunk[-1:]
+        if newlines == 0:
+            problem = "is empty" if not last else "has no complete header line"
+            raise MasterError(f"the results file {problem}", file=str(path))
+        file.seek(0)
+        labels = [name.strip('"') for name in file.readline().decode("utf-8").rstrip("\n").split(",")]
+        rows = newlines - 1  # the lines after the header that end with a newline
+        if rows:
+            text = io.TextIOWrapper(file, encoding="utf-8", newline="")
+            values = np.loadtxt(text, delimiter=",", dtype=np.float64, ndmin=2, max_rows=rows)
+        else:
+            values = np.zeros((0, len(labels)))
     if values.shape[1] != len(labels):
         raise MasterError(
             f"the rows have {values.shape[1]} values, the header {len(labels)} names", file=str(path)
         )
-    return ResultsFile(labels, values, torn_line_ignored=bool(rest))
+    return ResultsFile(labels, values, torn_line_ignored=last not in (b"\n", b""))
 
 
 def _json_text(content: dict[str, Any]) -> str:

@@ -14,8 +14,9 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
-from master import simulate
+from master import MasterError, simulate
 from master.cli import EXIT_BAD_INPUT
 from master.observer import BLOCK_BYTES, Recorder, read_results, wait_until_no_writer
 
@@ -73,6 +74,13 @@ def test_a_reader_ignores_a_torn_last_line(tmp_path):
     path.write_text('"time","a.x"\n')
     read = read_results(path)
     assert read.values.shape == (0, 2) and not read.torn_line_ignored
+    path.write_text('"time","a.x"\n0.0,1')
+    read = read_results(path)
+    assert read.values.shape == (0, 2) and read.torn_line_ignored
+    for text, problem in (("", "is empty"), ('"time","a', "has no complete header line")):
+        path.write_text(text)
+        with pytest.raises(MasterError, match=problem):
+            read_results(path)
 
 
 def start_master(*arguments: object) -> subprocess.Popen:
