@@ -14,7 +14,10 @@ target is printed next to it:
 2. wall time per 1 ms step of each FMU's doStep and of its input/output exchange, inside the same
    Gauss-Seidel loop the master runs, and the master's own overhead (the step minus the FMI calls);
 3. the FMI floor in the same run: for each crane FMU an empty pythonfmu FMU with the same variables (built
-   here), stepped the same way, and the ratio of each FMU's cost to its empty twin;
+   here), stepped the same way, and the ratio of each FMU's cost to its empty twin (target for the whole
+   step <= 1.6); and a "boundary twin" of each, the crane FMU's class with the checks of
+   fmus/common/fmu_support.py and no model, so that the table says what the checks cost and what the
+   models with their Python glue cost;
 4. start-up: the time of ``python build.py``; the warm start, a whole ``python -m master simulate
    build/crane.ssp --stop-time 0.001`` process with the FMU cache warm (median of ``--start-repeats`` after
    one unmeasured run; target <= 0.8 s); the cold start, the same process with an empty FMU cache, so numba
@@ -60,6 +63,7 @@ TARGETS = {
     "benchmark_process_realtime_factor": (">=", 8.0),
     "start_warm_s": ("<=", 0.8),
     "start_cold_s": ("<=", 15.0),
+    "step_ratio": ("<=", 1.6),  # the whole step over the empty twins' whole step, in the same run
 }
 """The targets of the figures that have one (printed beside them, never asserted)."""
 SWEEP_OVERHEAD_RUNS = {
@@ -91,6 +95,50 @@ class {name}(Fmi2Slave):
     def do_step(self, current_time, step_size):
         return True
 '''
+
+
+BOUNDARY_TEMPLATE = '''"""{model}'s FMU boundary, no model: a floor for benchmarks/run.py (no product FMU)."""
+
+from {package}.fmu_support import CraneFmu
+from {module} import {model}
+
+
+class Boundary{model}({model}, CraneFmu):
+    """{model}'s variables and the checks of fmus/common/fmu_support.py; the model's hooks do nothing."""
+
+    def update_initial_outputs(self):
+        pass
+
+    def initialize_model(self):
+        pass
+
+    def advance(self, current_time, step_size):
+        pass
+
+    def checkpoint(self):
+        return None
+
+    def restore(self, checkpoint):
+        pass
+
+    def state_arrays(self):
+        return {{}}
+
+    def load_state_arrays(self, arrays):
+        pass
+'''
+
+# builds the boundary twins in a process of its own: building imports the crane packages from fmus/, which
+# a process that loads the crane FMUs afterwards must not have done (docs/cross-tool.md, shared modules)
+BOUNDARY_BUILD_PROGRAM = """
+import json, sys
+from pathlib import Path
+sys.path.insert(0, sys.argv[1])
+from crane_build.fmu import build_fmu
+for script, files, destination in json.loads(sys.argv[2]):
+    sys.path.insert(0, str(Path(files[-1]).parent))  # the model script's folder, for the builder's import
+    print(build_fmu(Path(script), [Path(f) for f in files], Path(destination)))
+"""
 
 
 def python(*arguments: str, environment: dict | None = None) -> subprocess.CompletedProcess:
@@ -168,6 +216,37 @@ def timed_loop(system_file: Path, parameters: dict[str, str], steps: int) -> dic
     result["step"] = total * per_step
     result["master"] = result["step"] - sum(stepping.values()) * per_step - sum(exchange.values()) * per_step
     return result
+
+
+def boundary_twin(system_file: Path, folder: Path) -> Path:
+    """An .ssp with, for each crane FMU, its class with the FMU boundary and no model, and the same
+    connections: what a step of the crane costs besides its models (the checks of inputs and outputs and
+    pythonfmu's call path, with the crane's variables)."""
+    import ast
+
+    from crane_build.fmu import _crane_model, crane_fmu_sources
+
+    structure = load_system_structure(system_file)
+    jobs, fmu_names = [], {}
+    for name, (script, packages) in crane_fmu_sources().items():
+        model, package = _crane_model(ast.parse(script.read_text(encoding="utf-8")), script)
+        twin = folder / f"boundary_{name}_twin.py"
+        twin.write_text(BOUNDARY_TEMPLATE.format(model=model, package=package, module=script.stem))
+        jobs.append((str(twin), [*map(str, packages), str(script)], str(folder / "fmus")))
+        fmu_names[model] = f"Boundary{model}.fmu"
+    python("-c", BOUNDARY_BUILD_PROGRAM, str(ROOT), json.dumps(jobs))
+    resources, components, connectors = {}, {}, {}
+    for component in structure.components:
+        fmu = folder / "fmus" / fmu_names[Path(component.fmu_source).stem]
+        resources[f"resources/{fmu.name}"] = fmu
+        components[component.name] = f"resources/{fmu.name}"
+        connectors[component.name] = connectors_of_fmu(fmu)
+    connections = [
+        (f"{c.start_component}.{c.start_variable}", f"{c.end_component}.{c.end_variable}")
+        for c in structure.connections
+    ]
+    ssd = system_structure_xml("boundary-twin", components, connections, connectors=connectors)
+    return write_ssp(folder / "boundary-twin.ssp", ssd, resources)
 
 
 def empty_twin(system_file: Path, folder: Path) -> Path:
@@ -332,6 +411,7 @@ def main(argv: list[str] | None = None) -> int:
     parameters = benchmark_parameters()
     twin_folder = tempfile.TemporaryDirectory()
     twin = empty_twin(system, Path(twin_folder.name))  # before any FMU is loaded into this process
+    boundary = boundary_twin(system, Path(twin_folder.name))
     summaries = []
     for _ in range(max(1, arguments.repeats)):
         with tempfile.TemporaryDirectory() as out:
@@ -357,6 +437,7 @@ def main(argv: list[str] | None = None) -> int:
         results["monolithic"] = monolithic_run()
     results["crane_us_per_step"] = timed_loop(system, parameters, arguments.steps)
     results["empty_twin_us_per_step"] = timed_loop(twin, {}, arguments.steps)
+    results["boundary_twin_us_per_step"] = timed_loop(boundary, {}, arguments.steps)
     results["peak_memory_MB"] = peak_memory(arguments.memory_run)
     results["memory_run_s"] = arguments.memory_run
     results["machine"]["load_average_at_end"] = os.getloadavg()
@@ -375,12 +456,19 @@ def main(argv: list[str] | None = None) -> int:
         f"  while stepping: real-time factor {factor:.2f}, {per_step:.1f} us a step "
         f"(fastest of {len(runs)} runs; median {results['benchmark_realtime_factor_median']:.2f})"
     )
-    print(f"{'us per 1 ms step':<28}{'crane FMU':>12}{'empty twin':>12}{'ratio':>8}")
+    checked = results["boundary_twin_us_per_step"]
+    print(f"{'us per 1 ms step':<28}{'crane FMU':>12}{'empty twin':>12}{'ratio':>8}{'boundary twin':>15}")
     for key in sorted(k for k in crane if "." in k):
-        print(f"{key:<28}{crane[key]:>12.1f}{empty[key]:>12.1f}{crane[key] / empty[key]:>8.2f}")
-    print(f"{'master overhead':<28}{crane['master']:>12.1f}{empty['master']:>12.1f}")
+        ratio = crane[key] / empty[key]
+        print(f"{key:<28}{crane[key]:>12.1f}{empty[key]:>12.1f}{ratio:>8.2f}{checked[key]:>15.1f}")
+    master = f"{'master overhead':<28}{crane['master']:>12.1f}{empty['master']:>12.1f}"
+    print(f"{master}{'':>8}{checked['master']:>15.1f}")
+    ratio = crane["step"] / empty["step"]
+    whole = f"{'whole step':<28}{crane['step']:>12.1f}{empty['step']:>12.1f}{ratio:>8.2f}"
+    print(f"{whole}{checked['step']:>15.1f} {against_target('step_ratio', ratio)}")
     print(
-        f"{'whole step':<28}{crane['step']:>12.1f}{empty['step']:>12.1f}{crane['step'] / empty['step']:>8.2f}"
+        "  (boundary twin: each crane FMU's class with its checks and no model; the crane's models and their "
+        f"Python add {crane['step'] - checked['step']:.1f} us a step to it)"
     )
     if "build_s" in results:
         warm, cold = results["start_warm_s"], results["start_cold_s"]
