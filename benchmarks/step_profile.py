@@ -1,6 +1,7 @@
 """Where a 1 ms step of each crane FMU goes: its model, the FMU boundary in Python, and the FMI call path.
 
     python benchmarks/step_profile.py [--steps 5000] [--fmi-results benchmarks/results.json]
+                                      [--controller-replay out/benchmark/results.csv]
 
 For each crane FMU, in this process and without FMI, on inputs that keep its model busy (the hydraulics
 through a 1000 rpm move, a closed-valve hold and a 2800 rpm move back; the boom under its holding force
@@ -12,6 +13,10 @@ plus a 3 kN sine; the controller following a moving boom in position mode with V
   fmus/common/fmu_support.py: range checks of inputs and tunable parameters, the rollback checkpoint, the
   finite-output guard, writing the outputs);
 * ``boundary``: their difference.
+
+With ``--controller-replay`` (the results.csv of ``python -m master run benchmark``) the controller runs the
+``benchmark`` scenario's configuration on that run's own measurements instead, every row of it (the robust
+controller: its reference pressure, estimate and feed-forwards), as benchmarks/run.py's loop steps it.
 
 With ``--fmi-results`` (benchmarks/run.py's results.json), it adds each FMU's ``doStep`` through FMI as
 measured there and the FMI call path (that doStep minus the Python ``do_step``). The smallest of 7 repeats
@@ -47,8 +52,9 @@ def fastest(run: Callable[[int], None], steps: int) -> float:
     return best / steps * 1e6
 
 
-def new_slave(cls: type):
-    """An FMI 2.0 instance of a crane FMU class, initialised as a host would, without the FMI layer.
+def new_slave(cls: type, parameters: dict[str, object] | None = None):
+    """An FMI 2.0 instance of a crane FMU class, initialised as a host would, without the FMI layer, with
+    ``parameters`` (by variable name) set before the initialisation.
 
     The class is put on pythonfmu's Fmi2Slave the way the build's edition script does (crane_build/fmu.py).
     """
@@ -58,6 +64,8 @@ def new_slave(cls: type):
     edition = importlib.import_module(f"{package}.fmu_fmi2").Fmi2Edition
     slave_class = type(cls.__name__, (cls, edition, Fmi2Slave), {})
     slave = slave_class(instance_name="profile", resources=str(ROOT / "build"), visible=False, logger=None)
+    for name, value in (parameters or {}).items():
+        setattr(slave, name, value)
     slave.enter_initialization_mode()
     slave.exit_initialization_mode()
     return slave
@@ -130,26 +138,64 @@ def profile_mechanics(steps: int) -> dict[str, float]:
     return {"model": fastest(model_step, steps), "do_step": fastest(slave_step, steps)}
 
 
-def profile_controller(steps: int) -> dict[str, float]:
+# the controller's measurements in a results.csv of the crane system, in Measurements' order
+REPLAYED_MEASUREMENTS = (
+    "mechanics.boom_angle",
+    "hydraulics.pressure_A",
+    "hydraulics.pressure_B",
+    "hydraulics.pressure_pump_A",
+    "hydraulics.pressure_accumulator",
+    "hydraulics.motor_speed",
+)
+
+
+def benchmark_controller_parameters() -> dict[str, object]:
+    """The ``benchmark`` scenario's controller parameters, by the controller FMU's variable names."""
+    sys.path.insert(0, str(ROOT))
+    from crane_scenarios.scenario import load_scenario
+
+    parameters = load_scenario("benchmark").parameters
+    return {
+        name.partition(".")[2]: value for name, value in parameters.items() if name.startswith("controller.")
+    }
+
+
+def profile_controller(steps: int, replay: Path | None = None) -> dict[str, float]:
     sys.path.insert(0, str(ROOT / "fmus" / "controller"))
     from crane_controller_fmu import CraneController
 
     from crane_controller.supervisor import ControllerSettings, Measurements, Supervisor
 
-    rows = []
-    for k in range(steps):  # a boom 1 mrad behind a slow sine, with a pressure wobble
-        angle = -0.3 + 0.05 * math.sin(0.5 * k * STEP) - 1e-3
-        rows.append((angle, 75e5 + 3e5 * math.sin(7.0 * k * STEP), 3e5, 75e5, 3e5, 10.0, True))
+    if replay is None:
+        rows, parameters = [], {}
+        for k in range(steps):  # a boom 1 mrad behind a slow sine, with a pressure wobble
+            angle = -0.3 + 0.05 * math.sin(0.5 * k * STEP) - 1e-3
+            rows.append((angle, 75e5 + 3e5 * math.sin(7.0 * k * STEP), 3e5, 75e5, 3e5, 10.0, True))
+    else:
+        from master.observer import read_results
+
+        results = read_results(replay)
+        columns = [results.labels.index(label) for label in REPLAYED_MEASUREMENTS]
+        rows = [(*(float(row[i]) for i in columns), True) for row in results.values]
+        parameters = benchmark_controller_parameters()
+        steps = len(rows)
     measurements = [Measurements(*row) for row in rows]
-    supervisor = Supervisor(ControllerSettings())
+    supervisor = Supervisor(ControllerSettings(**parameters))
 
     def model_step(k: int) -> None:
+        if k == 0:
+            supervisor.load_state_vector(start)  # each repeat from the same start
         supervisor.step(measurements[k])
 
-    slave = new_slave(CraneController)
+    start = supervisor.state_vector()
+    slave = new_slave(CraneController, parameters)
     names = ("boom_angle", "pressure_A", "pressure_B", "pressure_pump_A", "pressure_accumulator")
 
+    state = slave.state_arrays()
+
     def slave_step(k: int) -> None:
+        if k == 0:
+            slave.load_state_arrays(state)  # each repeat from the same start
         row = rows[k]
         for name, value in zip(names, row, strict=False):
             setattr(slave, name, value)
@@ -165,6 +211,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--fmi-results", type=Path, default=None, help="benchmarks/run.py's results.json, for the FMI columns"
     )
+    parser.add_argument(
+        "--controller-replay",
+        type=Path,
+        default=None,
+        help="a results.csv of `python -m master run benchmark`: the controller replays it, set up as there",
+    )
     arguments = parser.parse_args(argv)
     fmi = {}
     if arguments.fmi_results is not None:
@@ -172,7 +224,7 @@ def main(argv: list[str] | None = None) -> int:
     profiles = {
         "hydraulics": profile_hydraulics(arguments.steps),
         "mechanics": profile_mechanics(arguments.steps),
-        "controller": profile_controller(arguments.steps),
+        "controller": profile_controller(arguments.steps, arguments.controller_replay),
     }
     header = f"{'us per 1 ms step':<14}{'model':>9}{'do_step':>9}{'boundary':>10}"
     print(header + (f"{'FMI doStep':>12}{'FMI path':>10}" if fmi else ""))
