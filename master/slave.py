@@ -260,7 +260,16 @@ class FmuSlave:
     def refuse_unsupported_type(self, variable: VariableInfo, use: str) -> None:
         """A MasterError naming the FMU file, the component and the variable if ``variable`` is of an FMI 3.0
         type the master neither exchanges nor sets (Float32, Int8, UInt8, Int16, UInt16, UInt32, Int64,
-        UInt64, Binary); ``use`` says what the system does with it ("connection a.x -> b.y", "--set")."""
+        UInt64, Binary, Enumeration); ``use`` says what the system does with it ("connection a.x -> b.y",
+        "--set")."""
+        if variable.type_name == "Enumeration" and self.fmi_version != "2.0":
+            raise MasterError(
+                f"{use}: FMI 3.0 Enumeration variables are not supported (the master sets an FMI 2.0 "
+                "Enumeration by its item's integer value)",
+                file=self.source_label,
+                component=self.component,
+                variable=variable.name,
+            )
         if variable.type_name not in (*SETTABLE_TYPES, "Enumeration"):
             raise MasterError(
                 f"{use}: {variable.type_name} variables are not supported (the master exchanges FMI 3.0 "

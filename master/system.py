@@ -199,16 +199,8 @@ class System:
             if variable.type_name == "String":
                 slave.set_string(name, str(value))
                 continue
-            type_name = variable.type_name
-            if type_name == "Enumeration":  # FMI 2.0 sets an enumeration as an Integer
-                if slave.fmi_version != "2.0":
-                    raise MasterError(
-                        "cannot be set: FMI 3.0 Enumeration variables (64-bit) are not supported",
-                        file=origin,
-                        component=component,
-                        variable=name,
-                    )
-                type_name = "Integer"
+            # FMI 2.0 sets an Enumeration as an Integer (refuse_unsupported_type refused FMI 3.0's)
+            type_name = "Integer" if variable.type_name == "Enumeration" else variable.type_name
             buffer = slave.buffer([name], type_name)
             buffer.view[0] = value
             slave.set_values(buffer)

@@ -204,6 +204,16 @@ def _float32_parameter(text: str) -> str:
     return text.replace('<Float64 name="fail_at_time"', '<Float32 name="fail_at_time"', 1)
 
 
+def _enumeration_parameter(text: str) -> str:
+    """The Int32 parameter fail_mode declared an Enumeration of its own type (1 discard, 2 raise)."""
+    types = (
+        '<TypeDefinitions><EnumerationType name="FailMode"><Item name="discard" value="1"/>'
+        '<Item name="raise" value="2"/></EnumerationType></TypeDefinitions>'
+    )
+    text = re.sub(r"<(LogCategories|DefaultExperiment|ModelVariables)", types + r"<\1", text, count=1)
+    return text.replace('<Int32 name="fail_mode"', '<Enumeration declaredType="FailMode" name="fail_mode"', 1)
+
+
 @pytest.mark.parametrize(
     ("edit", "feedback", "options", "expected"),
     [
@@ -238,6 +248,12 @@ def _float32_parameter(text: str) -> str:
             ["--set", "relay.fail_at_time=0.5"],
             "relay.fail_at_time: --set: Float32 variables are not supported",
         ),
+        (
+            _enumeration_parameter,
+            None,
+            ["--set", "relay.fail_mode=2"],
+            "relay.fail_mode: --set: FMI 3.0 Enumeration variables are not supported",
+        ),
     ],
     ids=[
         "clock",
@@ -246,6 +262,7 @@ def _float32_parameter(text: str) -> str:
         "scheduled-execution-only",
         "float32-connected",
         "float32-set",
+        "enumeration-set",
     ],
 )
 def test_what_the_master_does_not_host_is_refused(
