@@ -605,9 +605,7 @@ class CraneFmu:
             try:
                 self.update_initial_outputs()
             except Exception as error:  # the parameters are checked, and reported, at exit
-                self.log(
-                    f"initial outputs not computed yet: {type(error).__name__}: {error}", self.WARNING
-                )
+                self.log(f"initial outputs not computed yet: {type(error).__name__}: {error}", self.WARNING)
         key = tuple(vrs)
         read = self._list_readers[type_name].get(key)
         if read is not None:

@@ -269,11 +269,7 @@ class ModeLogic:
                 else:
                     waited = time - self.hold_request_time + TIME_TOLERANCE
                     timeout = settings.hold_entry_timeout
-                    if (
-                        reference_at_rest
-                        and waited >= timeout
-                        and (angle_settled or waited >= 2.0 * timeout)
-                    ):
+                    if reference_at_rest and waited >= timeout and (angle_settled or waited >= 2.0 * timeout):
                         self.warnings |= _HOLD_ON_SETTLED_ERROR
                         self._close(Reason.HOLD_ENTRY_TIMEOUT, time, chamber_pressure)
         elif mode == _HOLDING:
