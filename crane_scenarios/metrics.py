@@ -50,6 +50,11 @@ REQUIRED = (
     "hydraulics.pressure_A",
     "hydraulics.motor_speed",
 )
+ENERGY_COLUMNS = {
+    "energy_in_J": "hydraulics.motor_energy_delivered",
+    "energy_recovered_J": "hydraulics.motor_energy_recovered",
+}
+"""The motor's energy figures of merit and the columns whose last value gives them (None if not recorded)."""
 
 
 def reopening_index(pocv_open: np.ndarray) -> int | None:
@@ -91,12 +96,9 @@ def crane_metrics(column: Callable[[str], np.ndarray], step_size: float) -> dict
         until_move = moving[0] * step_size - SMOOTHING_WINDOW_S / 2 if moving.size else SETTLING_HORIZON_S
         horizon = min(SETTLING_HORIZON_S, until_move)
         metrics["pressure_settling_s"] = settling_time(time, pressure_a, reopened, step_size, horizon)
-    for name, label in (
-        ("energy_in_J", "motor_energy_delivered"),
-        ("energy_recovered_J", "motor_energy_recovered"),
-    ):
+    for name, label in ENERGY_COLUMNS.items():
         try:
-            metrics[name] = float(column(f"hydraulics.{label}")[-1])
+            metrics[name] = float(column(label)[-1])
         except KeyError:
             metrics[name] = None
     return metrics

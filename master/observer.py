@@ -21,7 +21,7 @@ import select
 import subprocess
 import sys
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -274,8 +274,11 @@ class ResultsFile:
     torn_line_ignored: bool
 
 
-def read_results(path: str | Path) -> ResultsFile:
+def read_results(path: str | Path, labels: Sequence[str] | None = None) -> ResultsFile:
     """Read a results.csv the master wrote, also while a run writes it or after it was killed.
+
+    With ``labels`` (``time`` or ``component.variable`` names of the header) only those columns are read,
+    in that order: a quarter of the time for a few columns of fifty, and only their memory.
 
     A run killed while it wrote may leave its last line without its newline: that line is ignored
     (``torn_line_ignored``), every line before it is whole. Lines a run appends while this reads are not
@@ -293,11 +296,20 @@ def read_results(path: str | Path) -> ResultsFile:
             problem = "is empty" if not last else "has no complete header line"
             raise MasterError(f"the results file {problem}", file=str(path))
         file.seek(0)
-        labels = [name.strip('"') for name in file.readline().decode("utf-8").rstrip("\n").split(",")]
+        header = [name.strip('"') for name in file.readline().decode("utf-8").rstrip("\n").split(",")]
+        columns = None
+        if labels is not None:
+            missing = [label for label in labels if label not in header]
+            if missing:
+                raise MasterError(f"the results file has no column {', '.join(missing)}", file=str(path))
+            columns = [header.index(label) for label in labels]
+        labels = header if labels is None else list(labels)
         rows = newlines - 1  # the lines after the header that end with a newline
         if rows:
             text = io.TextIOWrapper(file, encoding="utf-8", newline="")
-            values = np.loadtxt(text, delimiter=",", dtype=np.float64, ndmin=2, max_rows=rows)
+            values = np.loadtxt(
+                text, delimiter=",", dtype=np.float64, ndmin=2, max_rows=rows, usecols=columns
+            )
         else:
             values = np.zeros((0, len(labels)))
     if values.shape[1] != len(labels):

@@ -23,7 +23,7 @@ import platform
 import shutil
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -65,7 +65,9 @@ class SimulationResult:
     """What a run produced. ``status`` is ``completed``, ``failed`` or ``interrupted``.
 
     A run with an output folder streamed its rows to ``results.csv``: :attr:`values` reads them back from
-    there when first asked (bit for bit what was recorded). A run without one kept them in memory.
+    there when first asked (bit for bit what was recorded), and :meth:`read_columns` reads only the columns
+    given, which :meth:`column` then serves (less time and memory where a few columns of many are needed).
+    A run without one kept them in memory.
     """
 
     status: str
@@ -76,6 +78,7 @@ class SimulationResult:
     files: dict[str, Path] = field(default_factory=dict)
     rows_in_memory: np.ndarray | None = None  # rows of [time, column values...], once in memory
     lateness_histogram: np.ndarray | None = None  # --realtime: steps per 1 us bin of lateness
+    columns_read: dict[str, np.ndarray] = field(default_factory=dict)  # by read_columns, by label
 
     @property
     def values(self) -> np.ndarray:
@@ -84,8 +87,30 @@ class SimulationResult:
             self.rows_in_memory = read_results(self.files["results"]).values
         return self.rows_in_memory
 
+    @property
+    def row_count(self) -> int:
+        """The number of completed rows (the start row included)."""
+        if self.rows_in_memory is None and self.columns_read:
+            return len(next(iter(self.columns_read.values())))
+        return len(self.values)
+
+    def read_columns(self, labels: Iterable[str]) -> None:
+        """Read the recorded ones of ``labels`` (``time`` or ``component.variable``) from results.csv in
+        one pass, for :meth:`column`; labels not recorded are left out, and a run in memory reads nothing."""
+        if self.rows_in_memory is not None or "results" not in self.files:
+            return
+        recorded = {"time", *(column.label for column in self.columns)}
+        wanted = [
+            label for label in dict.fromkeys(labels) if label in recorded and label not in self.columns_read
+        ]
+        if wanted:
+            read = read_results(self.files["results"], wanted)
+            self.columns_read.update({label: read.values[:, i] for i, label in enumerate(read.labels)})
+
     def column(self, label: str) -> np.ndarray:
         """The values of ``component.variable`` (or ``time``) over the completed rows."""
+        if self.rows_in_memory is None and label in self.columns_read:
+            return self.columns_read[label]
         if label == "time":
             return self.values[:, 0]
         for index, column in enumerate(self.columns):

@@ -51,6 +51,27 @@ def test_streamed_results_are_the_rows_in_memory_byte_for_byte(probe_system, tmp
     assert streamed.summary["steps"] == 3000 and streamed.summary["status"] == "completed"
 
 
+def test_a_few_columns_read_back_are_those_of_the_whole_file(probe_system, tmp_path):
+    """read_columns (and read_results with labels) reads only the columns named, in their order, bit for bit
+    the whole file's; a label not recorded is left out, and the row count needs no other column."""
+    streamed = simulate(probe_system, stop_time=0.5, coupling="jacobi", out_dir=tmp_path / "out")
+    whole = read_results(tmp_path / "out" / "results.csv")
+    picked = read_results(tmp_path / "out" / "results.csv", ["source.count", "time", "sink.last_value"])
+    assert picked.labels == ["source.count", "time", "sink.last_value"] and picked.values.shape == (501, 3)
+    for index, label in enumerate(picked.labels):
+        assert np.array_equal(picked.values[:, index], whole.values[:, whole.labels.index(label)])
+    with pytest.raises(MasterError, match=r"has no column source\.nothing"):
+        read_results(tmp_path / "out" / "results.csv", ["time", "source.nothing"])
+    streamed.read_columns(["time", "source.signal", "source.nothing"])
+    assert sorted(streamed.columns_read) == ["source.signal", "time"] and streamed.row_count == 501
+    assert streamed.rows_in_memory is None  # nothing else was read
+    signal = whole.values[:, whole.labels.index("source.signal")]
+    assert np.array_equal(streamed.column("source.signal"), signal)
+    assert np.array_equal(streamed.column("source.count"), np.arange(501))  # not read yet: the whole file
+    with pytest.raises(KeyError):
+        streamed.column("source.nothing")
+
+
 def test_the_block_in_memory_does_not_grow_with_the_run(probe_system, tmp_path):
     """With a stream, a recorder keeps one block of at most BLOCK_BYTES, whatever the number of steps."""
     columns = simulate(probe_system, stop_time=0.01).columns
