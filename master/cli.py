@@ -35,12 +35,14 @@ import signal
 import sys
 import traceback
 from collections.abc import Callable
-from importlib.metadata import EntryPoint, entry_points
 from pathlib import Path
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from master.algorithm import COUPLINGS
 from master.errors import MasterError
+
+if TYPE_CHECKING:
+    from importlib.metadata import EntryPoint
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL_ERROR, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 EXIT_DEMANDS_NOT_MET = 4  # run --require-demands: the cycle did not complete or a hard demand was missed
@@ -109,17 +111,23 @@ def add_run_options(command: argparse.ArgumentParser, defaults: tuple[str, str, 
 
 def command_entry_points() -> list[EntryPoint]:
     """The installed plugin commands, by name (the first of a name if two distributions give it)."""
+    from importlib.metadata import entry_points
+
     found: dict[str, EntryPoint] = {}
     for entry_point in sorted(entry_points(group=COMMAND_GROUP), key=lambda entry: entry.name):
         found.setdefault(entry_point.name, entry_point)
     return list(found.values())
 
 
-def build_parser_and_handlers() -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
+def build_parser_and_handlers(
+    own_command_only: bool = False,
+) -> tuple[argparse.ArgumentParser, dict[str, Handler]]:
     """The parser of ``simulate`` and of every plugin command, and the handler of each command by name.
 
     A plugin that cannot be loaded, or that does not add the command it is named after, is left out with a
-    warning on stderr; the other commands still work.
+    warning on stderr; the other commands still work. With ``own_command_only`` (a command line that runs
+    ``simulate``) the plugins are not looked up: reading the installed packages' entry points costs a
+    start some 30 ms.
     """
     parser = argparse.ArgumentParser(prog="python -m master", description=__doc__.split("\n")[0])
     commands = parser.add_subparsers(dest="command", required=True)
@@ -185,7 +193,7 @@ def build_parser_and_handlers() -> tuple[argparse.ArgumentParser, dict[str, Hand
         help="continue the stopped or killed run in DIR from its last checkpoint, appending to its "
         "results (options not given are the run's own)",
     )
-    for entry_point in command_entry_points():
+    for entry_point in [] if own_command_only else command_entry_points():
         name, where = entry_point.name, entry_point.value
         if name in handlers:
             _leave_out(name, where, "that is the master's own command")
@@ -383,7 +391,8 @@ def _raise_interrupt(signal_number: int, frame: object) -> None:  # signal handl
 
 def main(argv: list[str] | None = None) -> None:
     """Parse, run, flush, and end the process with the exit code (see the module docstring)."""
-    parser, handlers = build_parser_and_handlers()
+    argv = sys.argv[1:] if argv is None else argv
+    parser, handlers = build_parser_and_handlers(own_command_only=argv[:1] == ["simulate"])
     arguments = parser.parse_args(argv)
     signal.signal(signal.SIGTERM, _raise_interrupt)
     try:

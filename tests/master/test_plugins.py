@@ -4,11 +4,13 @@ and the master runs ``simulate`` without any plugin."""
 from __future__ import annotations
 
 import argparse
+import importlib.metadata
+import subprocess
+import sys
 from importlib.metadata import EntryPoint, entry_points
 
 import pytest
 
-import master.cli
 from master.cli import COMMAND_GROUP, EXIT_BAD_INPUT, build_parser, build_parser_and_handlers
 
 CRANE_COMMANDS = {"list", "run", "sweep"}
@@ -32,7 +34,8 @@ def test_the_parser_has_the_master_and_the_plugin_commands():
 
 
 def without_plugins(monkeypatch, *entry_points_found: EntryPoint) -> None:
-    monkeypatch.setattr(master.cli, "entry_points", lambda group: list(entry_points_found))
+    # master.cli looks the entry points up when it needs them, through importlib.metadata
+    monkeypatch.setattr(importlib.metadata, "entry_points", lambda group: list(entry_points_found))
 
 
 def test_without_a_plugin_the_master_still_simulates(monkeypatch, capsys):
@@ -64,3 +67,18 @@ def test_a_plugin_adds_its_command_and_its_handler_runs_it(monkeypatch):
     parser, handlers = build_parser_and_handlers()
     arguments = parser.parse_args(["greet", "crane"])
     assert handlers[arguments.command](arguments) == 5
+
+
+def test_simulate_needs_no_plugin_lookup():
+    """A command line that runs ``simulate`` does not read the installed packages' entry points (about 30 ms
+    of a start); its parser still has the whole of simulate's options."""
+    program = (
+        "import sys; from master.cli import build_parser_and_handlers; "
+        "parser, handlers = build_parser_and_handlers(own_command_only=True); "
+        "arguments = parser.parse_args(['simulate', 'x.ssp', '--stop-time', '1', '--record', 'a.*']); "
+        "print(sorted(handlers), arguments.stop_time, arguments.record, 'importlib.metadata' in sys.modules)"
+    )
+    process = subprocess.run(
+        [sys.executable, "-c", program], capture_output=True, text=True, timeout=120, check=True
+    )
+    assert process.stdout.split() == ["['simulate']", "1.0", "['a.*']", "False"], process.stdout
