@@ -56,7 +56,7 @@ from master.algorithm import FixedStepAlgorithm  # noqa: E402
 from master.observer import Recorder  # noqa: E402
 from master.ssp_writer import connectors_of_fmu, system_structure_xml, write_ssp  # noqa: E402
 from master.system import System  # noqa: E402
-from master.system_structure import load_system_structure  # noqa: E402
+from master.system_structure import SystemStructure, load_system_structure  # noqa: E402
 
 STEP = 1e-3
 TARGETS = {
@@ -235,46 +235,43 @@ def boundary_twin(system_file: Path, folder: Path) -> Path:
         jobs.append((str(twin), [*map(str, packages), str(script)], str(folder / "fmus")))
         fmu_names[model] = f"Boundary{model}.fmu"
     python("-c", BOUNDARY_BUILD_PROGRAM, str(ROOT), json.dumps(jobs))
+    fmus = {c.name: folder / "fmus" / fmu_names[Path(c.fmu_source).stem] for c in structure.components}
+    return twin_system(structure, fmus, folder / "boundary-twin.ssp")
+
+
+def twin_system(structure: SystemStructure, fmus: dict[str, Path], path: Path) -> Path:
+    """An .ssp at ``path`` with the FMU ``fmus[name]`` for each component of ``structure``, wired alike."""
     resources, components, connectors = {}, {}, {}
-    for component in structure.components:
-        fmu = folder / "fmus" / fmu_names[Path(component.fmu_source).stem]
+    for name, fmu in fmus.items():
         resources[f"resources/{fmu.name}"] = fmu
-        components[component.name] = f"resources/{fmu.name}"
-        connectors[component.name] = connectors_of_fmu(fmu)
+        components[name] = f"resources/{fmu.name}"
+        connectors[name] = connectors_of_fmu(fmu)
     connections = [
         (f"{c.start_component}.{c.start_variable}", f"{c.end_component}.{c.end_variable}")
         for c in structure.connections
     ]
-    ssd = system_structure_xml("boundary-twin", components, connections, connectors=connectors)
-    return write_ssp(folder / "boundary-twin.ssp", ssd, resources)
+    ssd = system_structure_xml(path.stem, components, connections, connectors=connectors)
+    return write_ssp(path, ssd, resources)
 
 
 def empty_twin(system_file: Path, folder: Path) -> Path:
     """An .ssp with, for each component, an empty FMU with the same variables, and the same connections."""
     build_script = load_build_script()
     structure = load_system_structure(system_file)
-    resources, components, connectors = {}, {}, {}
     extracted = folder / "originals"
     import zipfile
 
     with zipfile.ZipFile(system_file) as archive:
         archive.extractall(extracted)
+    fmus = {}
     for component in structure.components:
         original = extracted / component.fmu_source
         variables = [(n, t, k) for n, k, t in connectors_of_fmu(original) if k in ("input", "output")]
         model = f"Empty{original.stem}"
         script = folder / f"empty_{component.name}_twin.py"
         script.write_text(EMPTY_TEMPLATE.format(name=model, model=original.stem, variables=variables))
-        fmu = build_script.build_fmu(script, [], folder / "fmus")
-        resources[f"resources/{fmu.name}"] = fmu
-        components[component.name] = f"resources/{fmu.name}"
-        connectors[component.name] = connectors_of_fmu(fmu)
-    connections = [
-        (f"{c.start_component}.{c.start_variable}", f"{c.end_component}.{c.end_variable}")
-        for c in structure.connections
-    ]
-    ssd = system_structure_xml("empty-twin", components, connections, connectors=connectors)
-    return write_ssp(folder / "empty-twin.ssp", ssd, resources)
+        fmus[component.name] = build_script.build_fmu(script, [], folder / "fmus")
+    return twin_system(structure, fmus, folder / "empty-twin.ssp")
 
 
 def timed_process(*arguments: str, environment: dict | None = None) -> float:
