@@ -158,3 +158,11 @@ def test_sample_with_acceleration_is_sample_and_acceleration_bit_for_bit(benchma
             assert (angle, velocity) == trajectory.sample(float(time)), time
             assert acceleration == trajectory.acceleration(float(time)), time
     assert benchmark.sample_with_acceleration(knots[1] + 0.1)[2] != 0.0  # inside a ramp: not trivially 0
+    # and the acceleration is the velocity's derivative: central differences, exact for the quadratic velocity
+    # of a piece, where both neighbours lie in the same piece
+    d = 1e-4
+    for time in np.arange(0.0, benchmark.duration, 7e-3):
+        if any(abs(time - knot) <= d for knot in knots):
+            continue
+        ahead, behind = benchmark.sample(time + d)[1], benchmark.sample(time - d)[1]
+        assert (ahead - behind) / (2 * d) == pytest.approx(benchmark.acceleration(time), abs=1e-8), time

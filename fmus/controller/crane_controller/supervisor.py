@@ -372,17 +372,14 @@ class Supervisor:
 
         # Reference (section 7.1) and its cylinder-position form (eq 4.39, 4.41).
         trajectory = self.trajectory
-        angular_acceleration_reference = 0.0  # read only where the reference pressure is used
         if trajectory is None:
-            angle_reference, angular_velocity_reference = angle, 0.0
+            angle_reference, angular_velocity_reference, angular_acceleration_reference = angle, 0.0, 0.0
             hold_requested = False
         else:
-            if self._uses_reference_pressure:
-                angle_reference, angular_velocity_reference, angular_acceleration_reference = (
-                    trajectory.sample_with_acceleration(time)
-                )
-            else:
-                angle_reference, angular_velocity_reference = trajectory.sample(time)
+            # the acceleration is read only where the reference pressure is used
+            angle_reference, angular_velocity_reference, angular_acceleration_reference = (
+                trajectory.sample_with_acceleration(time)
+            )
             hold_requested = settings.hold_request_from_trajectory and trajectory.holding_requested(time)
         ab, ac, offset = self._triangle
         commands.boom_angle_reference = angle_reference

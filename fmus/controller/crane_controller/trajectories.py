@@ -96,32 +96,16 @@ class AccelerationRampProfile:
 
     def sample(self, time: float) -> tuple[float, float]:
         """(theta1 [rad], theta1_dot [rad/s]) at ``time`` [s]."""
-        times = self._times
-        if time <= times[0]:
-            return self._angles[0], 0.0
-        if time >= times[-1]:
-            return self._angles[-1], self._velocities[-1]
-        i = bisect.bisect_right(times, time) - 1
-        h = times[i + 1] - times[i]
-        tau = time - times[i]
-        a0 = self._accelerations[i]
-        slope = (self._accelerations[i + 1] - a0) / h
-        velocity = self._velocities[i] + a0 * tau + 0.5 * slope * tau * tau
-        angle = self._angles[i] + self._velocities[i] * tau + 0.5 * a0 * tau * tau + slope * tau**3 / 6.0
+        angle, velocity, _ = self.sample_with_acceleration(time)
         return angle, velocity
 
     def acceleration(self, time: float) -> float:
         """theta1_ddot [rad/s^2] at ``time`` [s]: linear between the knots."""
-        times = self._times
-        if time <= times[0] or time >= times[-1]:
-            return 0.0
-        i = bisect.bisect_right(times, time) - 1
-        fraction = (time - times[i]) / (times[i + 1] - times[i])
-        return self._accelerations[i] + fraction * (self._accelerations[i + 1] - self._accelerations[i])
+        return self.sample_with_acceleration(time)[2]
 
     def sample_with_acceleration(self, time: float) -> tuple[float, float, float]:
-        """(theta1, theta1_dot, theta1_ddot) at ``time``: :meth:`sample` and :meth:`acceleration` in one
-        search of the knots, the same numbers bit for bit."""
+        """(theta1 [rad], theta1_dot [rad/s], theta1_ddot [rad/s^2]) at ``time`` [s], in one search of the
+        knots: the exact integrals of the acceleration, linear between the knots."""
         times = self._times
         if time <= times[0]:
             return self._angles[0], 0.0, 0.0
@@ -356,32 +340,30 @@ class TabulatedTrajectory:
 
     def sample(self, time: float) -> tuple[float, float]:
         """Linear interpolation; before the first row and after the last the reference rests."""
+        angle, velocity, _ = self.sample_with_acceleration(time)
+        return angle, velocity
+
+    def acceleration(self, time: float) -> float:
+        """theta1_ddot [rad/s^2]: the slope of the velocity column, or 0 between rows of angles only."""
+        return self.sample_with_acceleration(time)[2]
+
+    def sample_with_acceleration(self, time: float) -> tuple[float, float, float]:
+        """(theta1 [rad], theta1_dot [rad/s], theta1_ddot [rad/s^2]) at ``time`` [s], in one search of the
+        rows: :meth:`sample` and :meth:`acceleration`."""
         times, angles = self._times, self._angles
         if time <= times[0]:
-            return angles[0], 0.0
+            return angles[0], 0.0, 0.0
         if time >= times[-1]:
-            return angles[-1], 0.0
+            return angles[-1], 0.0, 0.0
         i = bisect.bisect_right(times, time) - 1
         fraction = (time - times[i]) / (times[i + 1] - times[i])
         angle = angles[i] + fraction * (angles[i + 1] - angles[i])
         if self._velocities is None:
             velocity = (angles[i + 1] - angles[i]) / (times[i + 1] - times[i])
-        else:
-            velocity = self._velocities[i] + fraction * (self._velocities[i + 1] - self._velocities[i])
-        return angle, velocity
-
-    def acceleration(self, time: float) -> float:
-        """theta1_ddot [rad/s^2]: the slope of the velocity column, or 0 between rows of angles only."""
-        times = self._times
-        if self._velocities is None or time <= times[0] or time >= times[-1]:
-            return 0.0
-        i = bisect.bisect_right(times, time) - 1
-        return (self._velocities[i + 1] - self._velocities[i]) / (times[i + 1] - times[i])
-
-    def sample_with_acceleration(self, time: float) -> tuple[float, float, float]:
-        """(theta1, theta1_dot, theta1_ddot) at ``time`` [s]: :meth:`sample` and :meth:`acceleration`."""
-        angle, velocity = self.sample(time)
-        return angle, velocity, self.acceleration(time)
+            return angle, velocity, 0.0
+        velocities = self._velocities
+        velocity = velocities[i] + fraction * (velocities[i + 1] - velocities[i])
+        return angle, velocity, (velocities[i + 1] - velocities[i]) / (times[i + 1] - times[i])
 
     def holding_requested(self, time: float) -> bool:
         """A user trajectory has no hold window of its own."""
