@@ -105,6 +105,19 @@ def rewrite_model_description(fmu: Path, target: Path, edit) -> Path:
     return target
 
 
+def with_type_definitions(description: str, definitions: str) -> str:
+    """``description`` (a modelDescription.xml's text) with ``<TypeDefinitions>definitions</...>`` where the
+    schema puts it, before LogCategories, DefaultExperiment or ModelVariables (FMI 2.0 and 3.0 alike)."""
+    edited, count = re.subn(
+        r"<(LogCategories|DefaultExperiment|ModelVariables)",
+        f"<TypeDefinitions>{definitions}</TypeDefinitions><\\1",
+        description,
+        count=1,
+    )
+    assert count == 1, "no place for TypeDefinitions"
+    return edited
+
+
 # The probes wired both ways, every type once: Real, Integer and Boolean forward, a Real back.
 PROBE_CONNECTIONS = [
     ("source.signal", "sink.value"),

@@ -14,7 +14,6 @@ import signal
 import subprocess
 import sys
 import time
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +21,7 @@ import pytest
 
 from master.cli import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK
 
-from .conftest import PROBE_CONNECTIONS, ROOT, wait_for_rows
+from .conftest import PROBE_CONNECTIONS, ROOT, rewrite_model_description, wait_for_rows, with_type_definitions
 
 
 def read_results(folder):
@@ -382,29 +381,22 @@ def test_help_names_each_option_default_once(command, defaults):
 def with_enumeration(fmu: Path, folder: Path) -> Path:
     """ProbeSource.fmu with its Integer parameter fail_mode declared an FMI 2.0 Enumeration (1 discard,
     2 raise): FMI 2.0 sets an enumeration through fmi2SetInteger, which the FMU's code serves as before."""
-    with zipfile.ZipFile(fmu) as archive:
-        entries = {name: archive.read(name) for name in archive.namelist()}
-    description = entries["modelDescription.xml"].decode()
-    types = (
-        '<TypeDefinitions><SimpleType name="FailMode"><Enumeration>'
-        '<Item name="discard" value="1"/><Item name="raise" value="2"/>'
-        "</Enumeration></SimpleType></TypeDefinitions>"
-    )
-    first_after = r"<(LogCategories|DefaultExperiment|ModelVariables)"
-    description, count = re.subn(first_after, types + r"<\1", description, count=1)
-    assert count == 1  # in the schema's order: before these
-    description, count = re.subn(
-        r'(<ScalarVariable name="fail_mode"[^>]*>\s*)<Integer ',
-        r'\1<Enumeration declaredType="FailMode" ',
-        description,
-    )
-    assert count == 1
-    entries["modelDescription.xml"] = description.encode()
-    target = folder / "EnumerationSource.fmu"
-    with zipfile.ZipFile(target, "w") as archive:
-        for name, data in entries.items():
-            archive.writestr(name, data)
-    return target
+
+    def edit(description: str) -> str:
+        description = with_type_definitions(
+            description,
+            '<SimpleType name="FailMode"><Enumeration><Item name="discard" value="1"/>'
+            '<Item name="raise" value="2"/></Enumeration></SimpleType>',
+        )
+        description, count = re.subn(
+            r'(<ScalarVariable name="fail_mode"[^>]*>\s*)<Integer ',
+            r'\1<Enumeration declaredType="FailMode" ',
+            description,
+        )
+        assert count == 1
+        return description
+
+    return rewrite_model_description(fmu, folder / "EnumerationSource.fmu", edit)
 
 
 def test_set_of_an_enumeration(probe_fmus, write_system, run_cli, tmp_path):

@@ -25,7 +25,7 @@ from master.observer import wait_until_no_writer
 from master.ssp_writer import connectors_of_fmu
 from master.sweep import settable_variables
 
-from .conftest import rewrite_model_description
+from .conftest import rewrite_model_description, with_type_definitions
 from .test_checkpoints import kill_when_rows, run_master
 
 # FMI 2.0 source -> FMI 3.0 relay -> FMI 2.0 sink, each of Real, Integer and Boolean, and a Real back
@@ -206,11 +206,11 @@ def _float32_parameter(text: str) -> str:
 
 def _enumeration_parameter(text: str) -> str:
     """The Int32 parameter fail_mode declared an Enumeration of its own type (1 discard, 2 raise)."""
-    types = (
-        '<TypeDefinitions><EnumerationType name="FailMode"><Item name="discard" value="1"/>'
-        '<Item name="raise" value="2"/></EnumerationType></TypeDefinitions>'
+    text = with_type_definitions(
+        text,
+        '<EnumerationType name="FailMode"><Item name="discard" value="1"/>'
+        '<Item name="raise" value="2"/></EnumerationType>',
     )
-    text = re.sub(r"<(LogCategories|DefaultExperiment|ModelVariables)", types + r"<\1", text, count=1)
     return text.replace('<Int32 name="fail_mode"', '<Enumeration declaredType="FailMode" name="fail_mode"', 1)
 
 
