@@ -28,6 +28,7 @@ __all__ = [
     "BALANCE_COLUMNS",
     "ENERGY_FIELDS",
     "LOSS_LABELS",
+    "OPTIONAL_BALANCE_COLUMNS",
     "STORED_LABELS",
     "EnergyBalance",
     "EnergyTrace",
@@ -55,9 +56,15 @@ _LOSSES = {
         "hydraulics.directional_valve_throttling_energy",
         "3/2 valve no. 11, throttling",
     ),
+    "proportional_valve": (
+        "hydraulics.proportional_valve_throttling_energy",
+        "proportional valve, throttling (valve-controlled crane)",
+    ),
     "boom_friction": ("mechanics.friction_energy", "boom pivot friction"),
     "boom_damping": ("mechanics.damping_energy", "torsion damping and end stops"),
 }
+_OPTIONAL_LOSSES = ("proportional_valve",)
+"""Losses of a component only some hydraulics have (CraneValveHydraulics): counted where recorded."""
 _STORED = {
     "oil_compression": ("hydraulics.oil_compression_energy", "oil volumes, compression"),
     "accumulator": ("hydraulics.accumulator_energy", "accumulator"),
@@ -70,13 +77,15 @@ _MECHANICAL_BOND = "mechanics.cylinder_mechanical_energy"
 
 BALANCE_COLUMNS = (
     *(column for column, _ in _INPUTS.values()),
-    *(column for column, _ in _LOSSES.values()),
+    *(column for name, (column, _) in _LOSSES.items() if name not in _OPTIONAL_LOSSES),
     *(column for column, _ in _STORED.values()),
     _SWEPT[0],
     _HYDRAULIC_BOND,
     _MECHANICAL_BOND,
 )
 """The recorded columns the balance reads."""
+OPTIONAL_BALANCE_COLUMNS = tuple(_LOSSES[name][0] for name in _OPTIONAL_LOSSES)
+"""The columns it reads where they are recorded (a component only some hydraulics have)."""
 
 LOSS_LABELS = {name: label for name, (_, label) in _LOSSES.items()}
 """Each loss's label, by its name in :attr:`EnergyBalance.losses`."""
@@ -211,7 +220,11 @@ def energy_trace(column: Callable[[str], np.ndarray]) -> EnergyTrace | None:
             time=np.asarray(column("time"), dtype=float),
             drawn=change(_INPUTS["drawn"][0]),
             fed_back=change(_INPUTS["fed_back"][0]),
-            losses={name: change(label) for name, (label, _) in _LOSSES.items()},
+            losses={
+                name: change(label)
+                for name, (label, _) in _LOSSES.items()
+                if name not in _OPTIONAL_LOSSES or _recorded(column, label)
+            },
             stored_changes={name: change(label) for name, (label, _) in _STORED.items()},
             swept=change(_SWEPT[0]),
             cylinder_hydraulic=change(_HYDRAULIC_BOND),
@@ -219,6 +232,14 @@ def energy_trace(column: Callable[[str], np.ndarray]) -> EnergyTrace | None:
         )
     except KeyError:
         return None
+
+
+def _recorded(column: Callable[[str], np.ndarray], label: str) -> bool:
+    try:
+        column(label)
+    except KeyError:
+        return False
+    return True
 
 
 def energy_balance(column: Callable[[str], np.ndarray]) -> EnergyBalance | None:
@@ -236,7 +257,7 @@ def energy_fields(balance: EnergyBalance | None) -> dict[str, float | None]:
     values = [
         balance.drawn,
         balance.fed_back,
-        *(balance.losses[name] for name in _LOSSES),
+        *(balance.losses.get(name, 0.0) for name in _LOSSES),  # 0: a component these hydraulics lack
         *(balance.stored_changes[name] for name in _STORED),
         balance.swept,
         balance.bond,
@@ -251,7 +272,11 @@ def energy_rows(balance: EnergyBalance | None) -> list[tuple[str, str]]:
     if balance is None:
         return [("energy balance", "- (the energy outputs were not recorded)")]
     rows = [(label, f"{getattr(balance, name):.3f} J") for name, (_, label) in _INPUTS.items()]
-    rows += [(f"loss: {label}", f"{balance.losses[name]:.3f} J") for name, (_, label) in _LOSSES.items()]
+    rows += [
+        (f"loss: {label}", f"{balance.losses[name]:.3f} J")
+        for name, (_, label) in _LOSSES.items()
+        if name in balance.losses
+    ]
     rows += [
         (f"stored: {label}", f"{balance.stored_changes[name]:+.3f} J") for name, (_, label) in _STORED.items()
     ]

@@ -17,6 +17,7 @@ from typing import Any
 from crane_scenarios.cycle import DEMANDS, STAGES, WARNING_COLUMN, default_stages, evaluate_run
 from crane_scenarios.energy_balance import (
     BALANCE_COLUMNS,
+    OPTIONAL_BALANCE_COLUMNS,
     EnergyBalance,
     energy_fields,
     energy_rows,
@@ -94,7 +95,16 @@ def run_scenario(
             file=str(scenario.file),
         )
     # what crane_metrics, evaluate_run and the energy balance read, a third of the 69 columns
-    result.read_columns(["time", *REQUIRED, *ENERGY_COLUMNS.values(), WARNING_COLUMN, *BALANCE_COLUMNS])
+    result.read_columns(
+        [
+            "time",
+            *REQUIRED,
+            *ENERGY_COLUMNS.values(),
+            WARNING_COLUMN,
+            *BALANCE_COLUMNS,
+            *OPTIONAL_BALANCE_COLUMNS,
+        ]
+    )
     rows = result.row_count
     metrics = crane_metrics(result.column, step) if rows > 1 else dict.fromkeys(METRIC_LABELS)
     expected = scenario.stages if scenario.stages is not None else default_stages(values)

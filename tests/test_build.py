@@ -37,7 +37,13 @@ def built(project_build) -> dict[str, Path]:
 def test_every_fmu_passes_fmpy_validate(built):
     fmus = [path for name, path in built.items() if name.endswith(".fmu")]
     assert {"OscillatorPlant.fmu", "PdController.fmu"} <= {p.name for p in fmus}
-    for name in ("CraneController", "CraneHydraulics", "CraneMechanics", "CraneRigidBoom"):
+    for name in (
+        "CraneController",
+        "CraneHydraulics",
+        "CraneMechanics",
+        "CraneRigidBoom",
+        "CraneValveHydraulics",
+    ):
         assert {f"fmus/{name}.fmu", f"fmi3/{name}.fmu"} <= set(built), name  # both editions
     for path in fmus:
         assert validate_fmu(str(path)) == [], path.name
@@ -85,7 +91,8 @@ def test_the_two_editions_of_a_model_bundle_the_same_package(built):
 # What each crane FMU bundles of crane_models, under its own top-level name (resources/crane_<name>/): the
 # modules its class module (<name>/fmu.py) and the boundary's two editions import, transitively, with the
 # __init__.py of each package on the way. What only the tests or the scenarios use stays out (the
-# hydraulics' oil_balance, the controller's linear_plant); the rigid boom takes the 2-DOF boom's modules.
+# hydraulics' oil_balance, the controller's linear_plant); the rigid boom takes the 2-DOF boom's modules,
+# the valve-controlled hydraulics the pump-controlled hydraulics'.
 _COMMON = [
     "__init__.py",
     "common/__init__.py",
@@ -106,6 +113,34 @@ _MECHANICS = [
     "mechanics/inertia.py",
     "mechanics/model.py",
     "mechanics/parameters.py",
+]
+_HYDRAULICS = [
+    *_COMMON,
+    *_CACHES,
+    "common/array_copy.py",
+    "common/oil_properties.py",
+    *(
+        f"hydraulics/{module}.py"
+        for module in (
+            "__init__",
+            "accumulator",
+            "chambers",
+            "circuit",
+            "electric_drive",
+            "energy",
+            "energy_audit",
+            "equilibrium",
+            "fmu",
+            "fmu_variables",
+            "integrator",
+            "motor",
+            "parameters",
+            "proportional_valve",
+            "pump",
+            "simulation",
+            "valves",
+        )
+    ),
 ]
 BUNDLED_MODULES = {
     "CraneController": [
@@ -135,32 +170,12 @@ BUNDLED_MODULES = {
             )
         ),
     ],
-    "CraneHydraulics": [
-        *_COMMON,
-        *_CACHES,
-        "common/array_copy.py",
-        "common/oil_properties.py",
-        *(
-            f"hydraulics/{module}.py"
-            for module in (
-                "__init__",
-                "accumulator",
-                "chambers",
-                "circuit",
-                "electric_drive",
-                "energy",
-                "energy_audit",
-                "equilibrium",
-                "fmu",
-                "fmu_variables",
-                "integrator",
-                "motor",
-                "parameters",
-                "pump",
-                "simulation",
-                "valves",
-            )
-        ),
+    "CraneHydraulics": _HYDRAULICS,
+    "CraneValveHydraulics": [
+        *_HYDRAULICS,
+        "valve_hydraulics/__init__.py",
+        "valve_hydraulics/fmu.py",
+        "valve_hydraulics/fmu_variables.py",
     ],
     "CraneMechanics": [
         *_COMMON,
@@ -187,6 +202,7 @@ BUNDLE_NAMES = {
     "CraneHydraulics": "crane_hydraulics",
     "CraneMechanics": "crane_mechanics",
     "CraneRigidBoom": "crane_rigid_boom",
+    "CraneValveHydraulics": "crane_valve_hydraulics",
 }
 
 

@@ -26,6 +26,7 @@ from crane_models.crane_system import (
 )
 from crane_models.hydraulics.fmu_variables import NOMINAL_HOLDING_FORCE
 from crane_models.rigid_boom.fmu import CraneRigidBoom
+from crane_models.valve_hydraulics.fmu import CraneValveHydraulics
 from crane_scenarios.monolithic import CRANE_FMUS, NOT_IN_THE_REFERENCE, CraneSetup, crane_setup
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,11 +79,18 @@ def test_the_monolithic_reference_takes_the_crane_systems_fmus():
     assert {name: fmu.__name__ for name, fmu in CRANE_FMUS.items()} == CRANE_COMPONENTS
 
 
-@pytest.mark.parametrize("component", ["controller", "hydraulics", "mechanics", "rigid_boom"])
+# the FMUs that replace a component (``--fmu``), by the component they replace
+REPLACEMENTS = {
+    "rigid_boom": ("mechanics", CraneRigidBoom),
+    "valve_hydraulics": ("hydraulics", CraneValveHydraulics),
+}
+
+
+@pytest.mark.parametrize("component", ["controller", "hydraulics", "mechanics", *REPLACEMENTS])
 def test_each_fmu_declares_its_contract_variables(component):
-    fmu = CraneRigidBoom if component == "rigid_boom" else CRANE_FMUS[component]
+    replaced, fmu = REPLACEMENTS.get(component, (component, CRANE_FMUS.get(component)))
     variables = {v.name: v for v in declared_variables(fmu)}
-    for contract in CRANE_INTERFACE["mechanics" if component == "rigid_boom" else component]:
+    for contract in CRANE_INTERFACE[replaced]:
         variable = variables[contract.name]
         assert variable.causality == contract.causality, contract.name
         assert FMI_TYPES[type(variable.start)] == contract.type, contract.name
@@ -101,7 +109,8 @@ def test_the_fmus_defaults_are_the_crane_systems_start_point():
     controller = CRANE_FMUS["controller"]
     assert start(controller, "boom_angle") == START_BOOM_ANGLE
     assert start(controller, "start_angle") == START_BOOM_ANGLE
-    assert start(CRANE_FMUS["hydraulics"], "initial_cylinder_force") == NOMINAL_HOLDING_FORCE
+    for hydraulics in (CRANE_FMUS["hydraulics"], CraneValveHydraulics):
+        assert start(hydraulics, "initial_cylinder_force") == NOMINAL_HOLDING_FORCE
     for label in UNCONNECTED_INPUTS:
         component, _, name = label.partition(".")
         assert start(CRANE_FMUS[component], name) == crane_start_values()[component][name]

@@ -21,6 +21,11 @@ State vector y (all pressures gauge, Pa):
 Every pressure follows dp_i/dt = N_i / C_i(p_i) with the net inflow N_i and the capacitance C_i
 (chambers.py, accumulator.py); the spool follows dx_v/dt = (u - x_v) / tau with u = 1 when the POCVs are
 commanded open (appendix I: a fast first-order lag).
+
+In the valve-controlled crane (``parameters[LINE_SUPPLY]`` = VALVE_CONTROLLED) a proportional directional
+valve from a constant-pressure supply takes the pump's place between the lines and the accumulator
+(proportional_valve.py), and the orifice, the pump circuit's charge path, is left out; every other branch
+is the same.
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from .parameters import (
     DIRECTIONAL_VALVE_FLOW_COEFFICIENT,
     DIRECTIONAL_VALVE_OVERLAP,
     DIRECTIONAL_VALVE_TIME_CONSTANT,
+    LINE_SUPPLY,
     ORIFICE_FLOW_COEFFICIENT,
     ORIFICE_LAMINAR_RESISTANCE,
     PILOT_VOLUME,
@@ -51,8 +57,10 @@ from .parameters import (
     RELIEF_VALVE_FLOW_COEFFICIENT,
     RELIEF_VALVE_REGULATION_RANGE,
     ROD_SIDE_AREA,
+    VALVE_CONTROLLED,
     VALVE_LAMINAR_RESISTANCE,
 )
+from .proportional_valve import metering_flows
 from .valves import (
     check_valve_flow,
     linear_opening,
@@ -173,18 +181,27 @@ def throttling_powers(y, parameters):
             )[0]
             * drop
         )
-    drop = y[PRESSURE_PUMP_B] - y[PRESSURE_ACCUMULATOR]
-    orifice = (
-        series_orifice_flow(
-            drop, parameters[ORIFICE_FLOW_COEFFICIENT], parameters[ORIFICE_LAMINAR_RESISTANCE]
-        )[0]
-        * drop
-    )
+    orifice = _charge_path_flow(y, parameters)[0] * (y[PRESSURE_PUMP_B] - y[PRESSURE_ACCUMULATOR])
     valve = _directional_valve(y, parameters)
     directional = valve[0] * (y[PRESSURE_A] - y[PRESSURE_PILOT]) + valve[3] * (
         y[PRESSURE_PILOT] - y[PRESSURE_ACCUMULATOR]
     )
     return pocv, check, relief, orifice, directional
+
+
+@njit(cache=True)
+def _charge_path_flow(y, parameters):
+    """(Q, dQ/d(p_PB - p_acc)) through the orifice (POCV no. 4, filter, cooler) from the B line to the
+    accumulator. It is the closed pump circuit's charge path (appendix D); the valve-controlled crane has
+    none: its B line reaches the tank through the proportional valve's B-T edge."""
+    if parameters[LINE_SUPPLY] == VALVE_CONTROLLED:
+        return 0.0, 0.0
+    flow, per_pressure, _ = series_orifice_flow(
+        y[PRESSURE_PUMP_B] - y[PRESSURE_ACCUMULATOR],
+        parameters[ORIFICE_FLOW_COEFFICIENT],
+        parameters[ORIFICE_LAMINAR_RESISTANCE],
+    )
+    return flow, per_pressure
 
 
 @njit(cache=True)
@@ -271,20 +288,24 @@ def state_derivative(
                 jacobian[i, j] = 0.0
     laminar = parameters[VALVE_LAMINAR_RESISTANCE]
 
-    # --- pump (section 4.2.1, notes 1) ---
-    displacement = pump.displacement_flow(motor_speed, parameters)
-    internal = pump.internal_leakage_coefficient(parameters)
-    external = pump.external_leakage_coefficient(parameters)
-    flow_internal = internal * (y[PRESSURE_PUMP_A] - y[PRESSURE_PUMP_B])
-    flow_external_A = external * (y[PRESSURE_PUMP_A] - y[PRESSURE_ACCUMULATOR])
-    flow_external_B = external * (y[PRESSURE_PUMP_B] - y[PRESSURE_ACCUMULATOR])
-    net[PRESSURE_PUMP_A] += displacement - flow_internal - flow_external_A
-    net[PRESSURE_PUMP_B] += -displacement + flow_internal - flow_external_B
-    net[PRESSURE_ACCUMULATOR] += flow_external_A + flow_external_B
-    if want_jacobian:
-        _add_branch(jacobian, PRESSURE_PUMP_A, PRESSURE_PUMP_B, internal)
-        _add_branch(jacobian, PRESSURE_PUMP_A, PRESSURE_ACCUMULATOR, external)
-        _add_branch(jacobian, PRESSURE_PUMP_B, PRESSURE_ACCUMULATOR, external)
+    if parameters[LINE_SUPPLY] == VALVE_CONTROLLED:
+        # --- the proportional valve and its constant-pressure supply (proportional_valve.py) ---
+        _add_proportional_valve(y, motor_speed, parameters, net, jacobian, want_jacobian)
+    else:
+        # --- pump (section 4.2.1, notes 1) ---
+        displacement = pump.displacement_flow(motor_speed, parameters)
+        internal = pump.internal_leakage_coefficient(parameters)
+        external = pump.external_leakage_coefficient(parameters)
+        flow_internal = internal * (y[PRESSURE_PUMP_A] - y[PRESSURE_PUMP_B])
+        flow_external_A = external * (y[PRESSURE_PUMP_A] - y[PRESSURE_ACCUMULATOR])
+        flow_external_B = external * (y[PRESSURE_PUMP_B] - y[PRESSURE_ACCUMULATOR])
+        net[PRESSURE_PUMP_A] += displacement - flow_internal - flow_external_A
+        net[PRESSURE_PUMP_B] += -displacement + flow_internal - flow_external_B
+        net[PRESSURE_ACCUMULATOR] += flow_external_A + flow_external_B
+        if want_jacobian:
+            _add_branch(jacobian, PRESSURE_PUMP_A, PRESSURE_PUMP_B, internal)
+            _add_branch(jacobian, PRESSURE_PUMP_A, PRESSURE_ACCUMULATOR, external)
+            _add_branch(jacobian, PRESSURE_PUMP_B, PRESSURE_ACCUMULATOR, external)
 
     # --- pilot-operated check valves no. 10 (eq D.1-D.3) ---
     for line, chamber in ((PRESSURE_PUMP_A, PRESSURE_A), (PRESSURE_PUMP_B, PRESSURE_B)):
@@ -335,11 +356,7 @@ def state_derivative(
             _add_branch(jacobian, line, PRESSURE_ACCUMULATOR, per_pressure)
 
     # --- orifice: POCV no. 4 + filter + cooler, B-line -> accumulator (appendix D, notes 7) ---
-    flow, per_pressure, _ = series_orifice_flow(
-        y[PRESSURE_PUMP_B] - y[PRESSURE_ACCUMULATOR],
-        parameters[ORIFICE_FLOW_COEFFICIENT],
-        parameters[ORIFICE_LAMINAR_RESISTANCE],
-    )
+    flow, per_pressure = _charge_path_flow(y, parameters)
     net[PRESSURE_PUMP_B] -= flow
     net[PRESSURE_ACCUMULATOR] += flow
     if want_jacobian:
@@ -379,6 +396,27 @@ def state_derivative(
     derivative[SPOOL_POSITION] = (command - y[SPOOL_POSITION]) / time_constant
     if want_jacobian:
         jacobian[SPOOL_POSITION, SPOOL_POSITION] = -1.0 / time_constant
+
+
+@njit(cache=True)
+def _add_proportional_valve(y, motor_speed, parameters, net, jacobian, want_jacobian):
+    """The valve's flows into the lines and out of the tank (the accumulator), and their Jacobian entries
+    (before the rows are divided by the capacitances)."""
+    into_A, A_per_A, A_per_tank, into_B, B_per_A, B_per_B, B_per_tank, _, _, _ = metering_flows(
+        y[PRESSURE_PUMP_A], y[PRESSURE_PUMP_B], y[PRESSURE_ACCUMULATOR], motor_speed, parameters
+    )
+    net[PRESSURE_PUMP_A] += into_A
+    net[PRESSURE_PUMP_B] += into_B
+    net[PRESSURE_ACCUMULATOR] -= into_A + into_B
+    if want_jacobian:
+        jacobian[PRESSURE_PUMP_A, PRESSURE_PUMP_A] += A_per_A
+        jacobian[PRESSURE_PUMP_A, PRESSURE_ACCUMULATOR] += A_per_tank
+        jacobian[PRESSURE_PUMP_B, PRESSURE_PUMP_A] += B_per_A
+        jacobian[PRESSURE_PUMP_B, PRESSURE_PUMP_B] += B_per_B
+        jacobian[PRESSURE_PUMP_B, PRESSURE_ACCUMULATOR] += B_per_tank
+        jacobian[PRESSURE_ACCUMULATOR, PRESSURE_PUMP_A] -= A_per_A + B_per_A
+        jacobian[PRESSURE_ACCUMULATOR, PRESSURE_PUMP_B] -= B_per_B
+        jacobian[PRESSURE_ACCUMULATOR, PRESSURE_ACCUMULATOR] -= A_per_tank + B_per_tank
 
 
 @njit(cache=True)

@@ -11,7 +11,16 @@ from __future__ import annotations
 from numba import njit
 
 from . import pump
-from .circuit import PRESSURE_A, PRESSURE_B, PRESSURE_PUMP_A, PRESSURE_PUMP_B, chamber_port_flows
+from .circuit import (
+    PRESSURE_A,
+    PRESSURE_ACCUMULATOR,
+    PRESSURE_B,
+    PRESSURE_PUMP_A,
+    PRESSURE_PUMP_B,
+    chamber_port_flows,
+)
+from .parameters import LINE_SUPPLY, SUPPLY_PUMP_SPEED, VALVE_CONTROLLED
+from .proportional_valve import supply_powers, valve_operating_point
 
 __all__ = [
     "ENERGY_CHAMBER_A",
@@ -38,8 +47,17 @@ ENERGY_NAMES = (
 
 @njit(cache=True)
 def powers(y, motor_speed, parameters):
-    """Shaft power [W] (K_V (p_PA - p_PB) omega) and the hydraulic powers [W] into chambers A and B."""
-    shaft = pump.pump_torque(y[PRESSURE_PUMP_A], y[PRESSURE_PUMP_B], parameters) * motor_speed
+    """Shaft power [W] (K_V (p_PA - p_PB) omega; in the valve-controlled crane the supply pump's, with its
+    losses) and the hydraulic powers [W] into chambers A and B."""
+    if parameters[LINE_SUPPLY] == VALVE_CONTROLLED:  # the supply pump's shaft (proportional_valve.py)
+        supply_flow = valve_operating_point(
+            y[PRESSURE_PUMP_A], y[PRESSURE_PUMP_B], y[PRESSURE_ACCUMULATOR], motor_speed, parameters
+        )[2]
+        shaft = (
+            supply_powers(supply_flow, y[PRESSURE_ACCUMULATOR], parameters)[0] * parameters[SUPPLY_PUMP_SPEED]
+        )
+    else:
+        shaft = pump.pump_torque(y[PRESSURE_PUMP_A], y[PRESSURE_PUMP_B], parameters) * motor_speed
     flow_A, flow_B = chamber_port_flows(y, parameters)
     return shaft, y[PRESSURE_A] * flow_A, y[PRESSURE_B] * flow_B
 

@@ -37,6 +37,7 @@ from .circuit import (
 )
 from .electric_drive import drive_powers, supply_split
 from .parameters import (
+    LINE_SUPPLY,
     PILOT_VOLUME,
     PISTON_AREA,
     PUMP_DISPLACEMENT,
@@ -44,12 +45,16 @@ from .parameters import (
     PUMP_LINE_VOLUME_B,
     PUMP_VOLUMETRIC_EFFICIENCY,
     ROD_SIDE_AREA,
+    SUPPLY_PUMP_SPEED,
+    VALVE_CONTROLLED,
 )
+from .proportional_valve import supply_powers, valve_operating_point
 
 __all__ = [
     "AUDIT_COUNT",
     "AUDIT_NAMES",
     "STORED_ENERGY_NAMES",
+    "VALVE_AUDIT_NAMES",
     "accumulate_audit",
     "position_jump_energy",
     "stored_energies",
@@ -70,7 +75,8 @@ ORIFICE_THROTTLING = 10  # [J] in the orifice (POCV no. 4, filter, cooler)
 DIRECTIONAL_VALVE_THROTTLING = 11  # [J] in the 3/2 valve no. 11
 CYLINDER_WORK = 12  # [J] F_cyl xdot: what the hydraulics gives the piston, with its input velocity
 SWEPT_COMPRESSION = 13  # [J] P_swept, with the steps' jumps of the input position
-AUDIT_COUNT = 14
+PROPORTIONAL_VALVE_THROTTLING = 14  # [J] in the proportional valve's edges (the valve-controlled crane)
+AUDIT_COUNT = 15
 AUDIT_NAMES = (
     "electrical_energy_input",
     "electrical_energy_recovered",
@@ -87,6 +93,9 @@ AUDIT_NAMES = (
     "cylinder_hydraulic_energy",
     "swept_compression_energy",
 )
+"""The outputs of the audit's first 14 integrals (both cranes)."""
+VALVE_AUDIT_NAMES = ("proportional_valve_throttling_energy",)
+"""The valve-controlled crane's further output (the last integral)."""
 STORED_ENERGY_NAMES = ("oil_compression_energy", "accumulator_energy")
 
 
@@ -109,28 +118,25 @@ def position_jump_energy(y, previous_position, position, parameters):
 @njit(cache=True)
 def accumulate_audit(audit, weight, y, motor_speed, velocity, parameters):
     """Add ``weight`` [s] times the powers at the state y, the speed omega and the piston velocity xdot."""
-    pressure_difference = y[PRESSURE_PUMP_A] - y[PRESSURE_PUMP_B]
-    friction = pump.friction_torque(motor_speed, parameters)
-    torque = pump.pump_torque(y[PRESSURE_PUMP_A], y[PRESSURE_PUMP_B], parameters) + friction
-    supply, motor_loss, converter_loss = drive_powers(torque, motor_speed, parameters)
-    drawn, fed_back, burnt = supply_split(supply, parameters)
-    audit[ELECTRICAL_INPUT] += weight * drawn
-    audit[ELECTRICAL_RECOVERED] += weight * fed_back
-    audit[BRAKE_RESISTOR] += weight * burnt
-    audit[MOTOR_LOSS] += weight * motor_loss
-    audit[CONVERTER_LOSS] += weight * converter_loss
-    audit[PUMP_FRICTION] += weight * friction * motor_speed
-    external = pump.external_leakage_coefficient(parameters)
-    leakage = (
-        parameters[PUMP_DISPLACEMENT]
-        * (1.0 - parameters[PUMP_VOLUMETRIC_EFFICIENCY])
-        * motor_speed
-        * pressure_difference
-        + pump.internal_leakage_coefficient(parameters) * pressure_difference * pressure_difference
-        + external * (y[PRESSURE_PUMP_A] - y[PRESSURE_ACCUMULATOR]) ** 2
-        + external * (y[PRESSURE_PUMP_B] - y[PRESSURE_ACCUMULATOR]) ** 2
-    )
-    audit[PUMP_LEAKAGE] += weight * leakage
+    if parameters[LINE_SUPPLY] == VALVE_CONTROLLED:
+        _accumulate_valve_supply(audit, weight, y, motor_speed, parameters)
+    else:
+        pressure_difference = y[PRESSURE_PUMP_A] - y[PRESSURE_PUMP_B]
+        friction = pump.friction_torque(motor_speed, parameters)
+        torque = pump.pump_torque(y[PRESSURE_PUMP_A], y[PRESSURE_PUMP_B], parameters) + friction
+        _accumulate_drive(audit, weight, torque, motor_speed, parameters)
+        audit[PUMP_FRICTION] += weight * friction * motor_speed
+        external = pump.external_leakage_coefficient(parameters)
+        leakage = (
+            parameters[PUMP_DISPLACEMENT]
+            * (1.0 - parameters[PUMP_VOLUMETRIC_EFFICIENCY])
+            * motor_speed
+            * pressure_difference
+            + pump.internal_leakage_coefficient(parameters) * pressure_difference * pressure_difference
+            + external * (y[PRESSURE_PUMP_A] - y[PRESSURE_ACCUMULATOR]) ** 2
+            + external * (y[PRESSURE_PUMP_B] - y[PRESSURE_ACCUMULATOR]) ** 2
+        )
+        audit[PUMP_LEAKAGE] += weight * leakage
     pocv, check, relief, orifice, directional = throttling_powers(y, parameters)
     audit[POCV_THROTTLING] += weight * pocv
     audit[CHECK_VALVE_THROTTLING] += weight * check
@@ -139,6 +145,34 @@ def accumulate_audit(audit, weight, y, motor_speed, velocity, parameters):
     audit[DIRECTIONAL_VALVE_THROTTLING] += weight * directional
     audit[CYLINDER_WORK] += weight * cylinder_force(y[PRESSURE_A], y[PRESSURE_B], parameters) * velocity
     audit[SWEPT_COMPRESSION] += weight * swept_energy_rate(y, parameters) * velocity
+
+
+@njit(cache=True)
+def _accumulate_drive(audit, weight, torque, speed, parameters):
+    """The drive's terms (electric_drive.py) for the shaft torque [N m] at the speed [rad/s]."""
+    supply, motor_loss, converter_loss = drive_powers(torque, speed, parameters)
+    drawn, fed_back, burnt = supply_split(supply, parameters)
+    audit[ELECTRICAL_INPUT] += weight * drawn
+    audit[ELECTRICAL_RECOVERED] += weight * fed_back
+    audit[BRAKE_RESISTOR] += weight * burnt
+    audit[MOTOR_LOSS] += weight * motor_loss
+    audit[CONVERTER_LOSS] += weight * converter_loss
+
+
+@njit(cache=True)
+def _accumulate_valve_supply(audit, weight, y, motor_speed, parameters):
+    """The valve-controlled crane's supply (proportional_valve.py): the drive of the supply pump at its
+    constant speed, the pump's losses, and the throttling in the proportional valve's edges. With
+    Q_S (p_S - p_T) = P_valve + the power the P edges' flows bring into the lines, the balance of the module
+    docstring holds with the valve's throttling among the losses."""
+    _, throttling, supply_flow = valve_operating_point(
+        y[PRESSURE_PUMP_A], y[PRESSURE_PUMP_B], y[PRESSURE_ACCUMULATOR], motor_speed, parameters
+    )
+    torque, friction_loss, leakage_loss = supply_powers(supply_flow, y[PRESSURE_ACCUMULATOR], parameters)
+    _accumulate_drive(audit, weight, torque, parameters[SUPPLY_PUMP_SPEED], parameters)
+    audit[PUMP_FRICTION] += weight * friction_loss
+    audit[PUMP_LEAKAGE] += weight * leakage_loss
+    audit[PROPORTIONAL_VALVE_THROTTLING] += weight * throttling
 
 
 @njit(cache=True)

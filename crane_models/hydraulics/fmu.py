@@ -24,10 +24,14 @@ class CraneHydraulics(CraneFmu):
     )
     model_version = "1"
     can_handle_variable_step = True  # any step: ceil(step / maximum_substep) SDIRK2 sub-steps
+    # what a crane with other hydraulics on the same circuit changes (crane_models/valve_hydraulics)
+    variables = VARIABLES
+    model_class = HydraulicsModel
+    model_parameters = tuple(spec.name for spec in PARAMETERS)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.declare(VARIABLES)
+        self.declare(self.variables)
         self._model = None
         self._start: tuple[tuple, HydraulicsModel] | None = None  # (what it was built from, the start model)
 
@@ -51,24 +55,26 @@ class CraneHydraulics(CraneFmu):
         )
         if self._start is not None and self._start[0] == made_from:
             return self._start[1]
-        overrides = {spec.name: getattr(self, spec.name) for spec in PARAMETERS}
+        overrides = self._model_overrides()
         initial = initial_state_of(
             {variable.name: getattr(self, variable.name) for variable in START_PARAMETERS},
-            parameter_array(overrides),
+            parameter_array({**overrides, "line_supply": self.model_class.line_supply}),
             self.cylinder_position,
             bool(self.pocv_open),
         )
-        model = HydraulicsModel(overrides, initial, start_time=0.0)
+        model = self.model_class(overrides, initial, start_time=0.0)
         self._start = (made_from, model)
         return model
+
+    def _model_overrides(self) -> dict[str, float]:
+        return {name: getattr(self, name) for name in self.model_parameters}
 
     def initialize_model(self):
         try:
             self._model = self._start_model()
             self._start = None  # the model steps from here on
             # compile (or load from the numba cache) now, not in the first step, on a throwaway copy
-            overrides = {spec.name: getattr(self, spec.name) for spec in PARAMETERS}
-            warm_up = HydraulicsModel(overrides, self._model.state.copy())
+            warm_up = self.model_class(self._model_overrides(), self._model.state.copy())
             warm_up.step(1.0e-3, 0.0, bool(self.pocv_open), self.cylinder_position, 0.0)
         except (HydraulicsInputError, HydraulicsStepError, ValueError, RuntimeError) as error:
             raise ModelError(f"hydraulics initialisation failed: {error}") from error

@@ -6,14 +6,14 @@ the value references) and builds its start state with :func:`initial_state_of`; 
 from the same state. The model's own parameters are the table ``parameters.PARAMETERS``.
 """
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from enum import IntEnum
 
 import numpy as np
 
 from ..common.fmu_support import Input, Output, Parameter
 from .equilibrium import equilibrium_state
-from .parameters import PARAMETERS
+from .parameters import PARAMETERS, ParameterSpec
 from .simulation import OUTPUT_NAMES, POSITION_MARGIN, VELOCITY_LIMIT, InitialState
 
 
@@ -35,17 +35,23 @@ _STROKE = _DEFAULTS["cylinder_stroke"]
 _INITIAL = InitialState()
 _PRESSURE_RANGE = (-1.0e5, 1.0e8)
 
-MODEL_PARAMETERS = tuple(
-    Parameter(
-        spec.name,
-        float(spec.default),
-        spec.unit,
-        f"{spec.description} ({spec.source})",
-        spec.minimum,
-        spec.maximum,
+
+def declared_parameters(specs: Iterable[ParameterSpec]) -> tuple[Parameter, ...]:
+    """The FMU parameters of rows of a parameter table, each described with its source."""
+    return tuple(
+        Parameter(
+            spec.name,
+            float(spec.default),
+            spec.unit,
+            f"{spec.description} ({spec.source})",
+            spec.minimum,
+            spec.maximum,
+        )
+        for spec in specs
     )
-    for spec in PARAMETERS
-)
+
+
+MODEL_PARAMETERS = declared_parameters(PARAMETERS)
 """The model's parameters (parameters.PARAMETERS), each described with its source."""
 
 START_PARAMETERS = (

@@ -18,7 +18,14 @@ import numpy as np
 
 from ..common import oil_properties
 
-__all__ = ["PARAMETERS", "ParameterSpec", "default_parameters", "parameter_array", "parameter_index"]
+__all__ = [
+    "PARAMETERS",
+    "VALVE_CONTROL_PARAMETERS",
+    "ParameterSpec",
+    "default_parameters",
+    "parameter_array",
+    "parameter_index",
+]
 
 
 @dataclass(frozen=True)
@@ -456,7 +463,68 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ),
 )
 
-_INDEX = {spec.name: position for position, spec in enumerate(PARAMETERS)}
+PUMP_CONTROLLED = 0.0
+"""``line_supply``: the pump drives the lines (the rig, thesis figure 4.3)."""
+VALVE_CONTROLLED = 1.0
+"""``line_supply``: a proportional directional valve from a constant-pressure supply drives the lines
+(proportional_valve.py)."""
+
+_MAXIMUM_DEMAND_FLOW = 1.6e-6 * 3000.0 * _RPM  # [m^3/s] K_V omega_max: 30 l/min
+_RATED_EDGE_PRESSURE_DROP = 35.0 * _BAR  # [Pa] a proportional valve's rated drop per metering edge
+
+VALVE_CONTROL_PARAMETERS: tuple[ParameterSpec, ...] = (
+    ParameterSpec(
+        "line_supply",
+        PUMP_CONTROLLED,
+        "1",
+        PUMP_CONTROLLED,
+        VALVE_CONTROLLED,
+        "0: the pump drives the lines (the rig); 1: a proportional valve from a constant-pressure supply",
+        "set by the model class, not by a user",
+    ),
+    ParameterSpec(
+        "supply_pressure",
+        140.0 * _BAR,
+        "Pa",
+        10.0 * _BAR,
+        350.0 * _BAR,
+        "p_S: pressure the pressure-compensated supply pump holds (the benchmark's highest p_A is 103 bar)",
+        "assumed, see docs/valve-control.md",
+    ),
+    ParameterSpec(
+        "proportional_valve_flow_coefficient",
+        _MAXIMUM_DEMAND_FLOW / math.sqrt(_RATED_EDGE_PRESSURE_DROP),
+        "m3/(s.Pa0.5)",
+        1.0e-9,
+        1.0e-5,
+        "K_v,A: edges P-A and A-T fully open, Q = K_v,A sqrt(dp) (30 l/min at 35 bar a edge)",
+        "assumed, see docs/valve-control.md",
+    ),
+    ParameterSpec(
+        "proportional_valve_area_ratio",
+        0.0024 / 0.0033,
+        "1",
+        0.1,
+        2.0,
+        "K_v,B / K_v,A: edges P-B and B-T, matched to the cylinder's A_r / A_p",
+        "assumed, see docs/valve-control.md",
+    ),
+    ParameterSpec(
+        "supply_pump_speed",
+        3000.0 * _RPM,
+        "rad/s",
+        1.0,
+        1000.0,
+        "omega_S: constant speed of the supply pump (the rig's pump at 3000 rpm delivers every demand)",
+        "assumed, see docs/valve-control.md",
+    ),
+)
+"""The parameters of the valve-controlled crane (crane_models/valve_hydraulics): the parameter array holds
+them after :data:`PARAMETERS`, so that both cranes share the kernels; the pump-controlled FMU does not
+declare them."""
+
+_ALL_PARAMETERS = PARAMETERS + VALVE_CONTROL_PARAMETERS
+_INDEX = {spec.name: position for position, spec in enumerate(_ALL_PARAMETERS)}
 
 
 def parameter_index(name: str) -> int:
@@ -518,12 +586,17 @@ ACCUMULATOR_PRECHARGE_PRESSURE = _INDEX["accumulator_precharge_pressure"]
 GAS_ADIABATIC_EXPONENT = _INDEX["gas_adiabatic_exponent"]
 CAVITATION_PRESSURE = _INDEX["cavitation_pressure"]
 MAXIMUM_SUBSTEP = _INDEX["maximum_substep"]
-PARAMETER_COUNT = len(PARAMETERS)
+LINE_SUPPLY = _INDEX["line_supply"]
+SUPPLY_PRESSURE = _INDEX["supply_pressure"]
+PROPORTIONAL_VALVE_FLOW_COEFFICIENT = _INDEX["proportional_valve_flow_coefficient"]
+PROPORTIONAL_VALVE_AREA_RATIO = _INDEX["proportional_valve_area_ratio"]
+SUPPLY_PUMP_SPEED = _INDEX["supply_pump_speed"]
+PARAMETER_COUNT = len(_ALL_PARAMETERS)
 
 
 def default_parameters() -> dict[str, float]:
-    """The default value of every parameter, by name."""
-    return {spec.name: spec.default for spec in PARAMETERS}
+    """The default value of every entry of the parameter array, by name (both tables)."""
+    return {spec.name: spec.default for spec in _ALL_PARAMETERS}
 
 
 def parameter_array(overrides: dict[str, float] | None = None) -> np.ndarray:
@@ -537,7 +610,7 @@ def parameter_array(overrides: dict[str, float] | None = None) -> np.ndarray:
         if name not in values:
             raise ValueError(f"unknown hydraulics parameter {name!r}")
         values[name] = float(value)
-    for spec in PARAMETERS:
+    for spec in _ALL_PARAMETERS:
         value = values[spec.name]
         if not math.isfinite(value) or not spec.minimum <= value <= spec.maximum:
             raise ValueError(
@@ -545,7 +618,9 @@ def parameter_array(overrides: dict[str, float] | None = None) -> np.ndarray:
                 f"{spec.unit}"
             )
     _check_combinations(values)
-    return np.array([values[spec.name] for spec in PARAMETERS], dtype=np.float64)
+    if values["line_supply"] not in (PUMP_CONTROLLED, VALVE_CONTROLLED):
+        raise ValueError(f"line_supply = {values['line_supply']!r} must be 0 (pump) or 1 (valve)")
+    return np.array([values[spec.name] for spec in _ALL_PARAMETERS], dtype=np.float64)
 
 
 def _check_combinations(values: dict[str, float]) -> None:

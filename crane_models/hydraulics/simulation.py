@@ -9,8 +9,9 @@ The model state is one float64 array (``STATE_SIZE`` values):
     0-6    the circuit states (circuit.py: p_A, p_B, p_PA, p_PB, p_acc, p_3/2, x_v)
     7-10   the energy integrals (energy.py)
     11-12  motor speed omega [rad/s] and acceleration alpha [rad/s^2]
-    13-26  the energy audit's integrals (energy_audit.py)
-    27     the piston position [m] where the last step left it, x_k + xdot_k h (for the stored energy)
+    13-27  the energy audit's integrals (energy_audit.py; the last, the proportional valve's, stays 0 in the
+           pump-controlled crane)
+    28     the piston position [m] where the last step left it, x_k + xdot_k h (for the stored energy)
 
 plus, with an input delay, the history of the speed reference. Inputs are held over a communication step
 (the speed reference and the POCV command), and the piston moves with its input velocity:
@@ -34,18 +35,24 @@ from .integrator import STEP_OK, integrate_step, new_workspace
 from .motor import MAXIMUM_SEGMENTS, SEGMENT_COLUMNS, motor_state_at, plan_motor_motion
 from .parameters import (
     CYLINDER_STROKE,
+    LINE_SUPPLY,
     MOTOR_INPUT_DELAY,
     MOTOR_SPEED_LIMIT,
     PARAMETERS,
+    PUMP_CONTROLLED,
+    VALVE_CONTROLLED,
     parameter_array,
 )
+from .proportional_valve import valve_operating_point
 
 __all__ = [
     "OUTPUT_NAMES",
     "STATE_SIZE",
+    "VALVE_OUTPUT_NAMES",
     "HydraulicsInputError",
     "HydraulicsModel",
     "HydraulicsStepError",
+    "ValveHydraulicsModel",
     "advance_kernel",
 ]
 
@@ -81,7 +88,15 @@ OUTPUT_NAMES = (
     *energy_audit.AUDIT_NAMES,
     *energy_audit.STORED_ENERGY_NAMES,
 )
+VALVE_OUTPUT_NAMES = (
+    *OUTPUT_NAMES,
+    "proportional_valve_opening",
+    "supply_flow",
+    *energy_audit.VALVE_AUDIT_NAMES,
+)
+"""The valve-controlled crane's outputs: the pump-controlled crane's, then the valve's own."""
 _AUDIT_OUTPUT = OUTPUT_NAMES.index(energy_audit.AUDIT_NAMES[0])
+_AUDIT_OUTPUT_COUNT = len(energy_audit.AUDIT_NAMES)
 _OUTPUT_COUNT = len(OUTPUT_NAMES)
 
 
@@ -95,7 +110,8 @@ class HydraulicsStepError(RuntimeError):
 
 @njit(cache=True)
 def write_outputs(state, parameters, outputs):
-    """Fill ``outputs`` (in the order of OUTPUT_NAMES) from the model state."""
+    """Fill ``outputs`` (in the order of OUTPUT_NAMES, VALVE_OUTPUT_NAMES in the valve-controlled crane) from
+    the model state."""
     y = state[:STATE_COUNT]
     speed = state[MOTOR_SPEED]
     shaft, power_A, power_B = powers(y, speed, parameters)
@@ -114,11 +130,22 @@ def write_outputs(state, parameters, outputs):
     outputs[14] = y[circuit.PRESSURE_PILOT]
     outputs[15] = y[circuit.SPOOL_POSITION]
     outputs[16] = state[MOTOR_ACCELERATION]
-    for k in range(AUDIT_COUNT):
+    for k in range(_AUDIT_OUTPUT_COUNT):
         outputs[_AUDIT_OUTPUT + k] = state[AUDIT_OFFSET + k]
     oil, accumulator = stored_energies(y, state[PISTON_POSITION], parameters)
-    outputs[_AUDIT_OUTPUT + AUDIT_COUNT] = oil
-    outputs[_AUDIT_OUTPUT + AUDIT_COUNT + 1] = accumulator
+    outputs[_AUDIT_OUTPUT + _AUDIT_OUTPUT_COUNT] = oil
+    outputs[_AUDIT_OUTPUT + _AUDIT_OUTPUT_COUNT + 1] = accumulator
+    if parameters[LINE_SUPPLY] == VALVE_CONTROLLED:  # VALVE_OUTPUT_NAMES
+        opening, _, supply_flow = valve_operating_point(
+            y[circuit.PRESSURE_PUMP_A],
+            y[circuit.PRESSURE_PUMP_B],
+            y[circuit.PRESSURE_ACCUMULATOR],
+            speed,
+            parameters,
+        )
+        outputs[_OUTPUT_COUNT] = opening
+        outputs[_OUTPUT_COUNT + 1] = supply_flow
+        outputs[_OUTPUT_COUNT + 2] = state[AUDIT_OFFSET + energy_audit.PROPORTIONAL_VALVE_THROTTLING]
 
 
 @njit(cache=True)
@@ -225,7 +252,12 @@ class HydraulicsModel:
 
     ``parameters``: overrides of the defaults in parameters.PARAMETERS, by name.
     ``initial``: initial values (InitialState or the array from equilibrium.equilibrium_state).
+    The class attributes choose the crane: the pump drives the lines here, a proportional valve in
+    :class:`ValveHydraulicsModel`.
     """
+
+    line_supply: float = PUMP_CONTROLLED
+    output_names: tuple[str, ...] = OUTPUT_NAMES
 
     def __init__(
         self,
@@ -234,12 +266,13 @@ class HydraulicsModel:
         start_time: float = 0.0,
     ) -> None:
         try:
-            self.parameters = parameter_array(parameters)
+            self.parameters = parameter_array({**(parameters or {}), "line_supply": self.line_supply})
         except ValueError as error:
             raise HydraulicsInputError(str(error)) from error
         state = initial.as_array() if isinstance(initial, InitialState) else initial
         # one block of memory holds the state, the outputs and the time (one copy saves an FMU state)
-        self._memory = np.zeros(STATE_SIZE + _OUTPUT_COUNT + 1)
+        self._output_count = len(self.output_names)
+        self._memory = np.zeros(STATE_SIZE + self._output_count + 1)
         self.state = self._memory[:STATE_SIZE]
         state = InitialState().as_array() if state is None else np.asarray(state, dtype=np.float64)
         if state.shape != (STATE_SIZE,):
@@ -247,7 +280,7 @@ class HydraulicsModel:
         self.state[:] = state
         self._check_initial_state()
         self.time = float(start_time)
-        self.outputs = self._memory[STATE_SIZE : STATE_SIZE + _OUTPUT_COUNT]
+        self.outputs = self._memory[STATE_SIZE : STATE_SIZE + self._output_count]
         self._segments = np.zeros((MAXIMUM_SEGMENTS, SEGMENT_COLUMNS))
         self._workspace = new_workspace()
         self.statistics = np.zeros(2)
@@ -405,7 +438,7 @@ class HydraulicsModel:
 
     def output(self, name: str) -> float:
         """The current value of an output, by name (OUTPUT_NAMES)."""
-        return float(self.outputs[OUTPUT_NAMES.index(name)])
+        return float(self.outputs[self.output_names.index(name)])
 
     # ------------------------------------------------------------------------------------------------
     def state_arrays(self) -> dict[str, np.ndarray]:
@@ -413,7 +446,7 @@ class HydraulicsModel:
 
         One array: the state, the outputs, the time; plus the reference history if there is a delay.
         """
-        self._memory[STATE_SIZE + _OUTPUT_COUNT] = self.time
+        self._memory[STATE_SIZE + self._output_count] = self.time
         arrays = {"memory": self._memory.copy()}
         if self._delay > 0.0:
             arrays["history"] = np.array([self._history_times, self._history_values]).reshape(2, -1)
@@ -423,12 +456,22 @@ class HydraulicsModel:
     def load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
         """Restore a state from :meth:`state_arrays`."""
         self._memory[:] = arrays["memory"]
-        self.time = float(self._memory[STATE_SIZE + _OUTPUT_COUNT])
+        self.time = float(self._memory[STATE_SIZE + self._output_count])
         if "history" in arrays:
             history = np.asarray(arrays["history"]).reshape(2, -1)
             self._history_times = [float(value) for value in history[0]]
             self._history_values = [float(value) for value in history[1]]
             self._history_before = float(arrays["history_before"][0])
+
+
+class ValveHydraulicsModel(HydraulicsModel):
+    """The valve-controlled crane's hydraulics (proportional_valve.py, docs/valve-control.md): the same
+    circuit, inputs and outputs, with a proportional valve from a constant-pressure supply in the pump's
+    place; the speed reference stands for the flow demand K_V eta_p omega. Its further outputs are
+    VALVE_OUTPUT_NAMES' last three."""
+
+    line_supply = VALVE_CONTROLLED
+    output_names = VALVE_OUTPUT_NAMES
 
 
 def parameter_names() -> tuple[str, ...]:

@@ -62,7 +62,7 @@ def broken_fmu(project_build, tmp_path_factory, request) -> Path:
 def test_fmpy_validate_finds_no_problem(project_build, broken_fmu):
     fmus = fmus_of(project_build)
     assert {"CraneController.fmu", "CraneHydraulics.fmu", "CraneMechanics.fmu"} <= {f.name for f in fmus}
-    assert sum(fmi_version(f) == "3" for f in fmus) == 4, "the FMI 3.0 edition is checked too"
+    assert sum(fmi_version(f) == "3" for f in fmus) == 5, "the FMI 3.0 edition is checked too"
     for fmu in fmus:
         process = fmpy_validate(fmu)
         assert process.returncode == 0 and "No problems found" in process.stdout, (fmu.name, process.stdout)

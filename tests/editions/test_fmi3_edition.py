@@ -20,7 +20,7 @@ from tests.fmi_host import FMI_DISCARD, FMI_OK, Fmu3Instance, FmuInstance, unpac
 
 pytestmark = pytest.mark.duration(seconds=40)  # a scheduling hint (tests/conftest.py)
 
-CRANE_FMUS = ["controller", "hydraulics", "mechanics", "rigid_boom"]
+CRANE_FMUS = ["controller", "hydraulics", "mechanics", "rigid_boom", "valve_hydraulics"]
 TYPE_IN_FMI3 = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
 STEPS = 400  # 1 ms steps: 0.4 s of each FMU alone
 

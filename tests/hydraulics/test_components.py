@@ -139,10 +139,20 @@ STATES = {
 }
 
 
-@pytest.mark.parametrize("case", list(STATES))
-def test_analytic_jacobian_matches_finite_differences(case):
-    state, speed, command = STATES[case]
-    parameters = parameter_array()
+# the valve-controlled crane's line supply (proportional_valve.py), with p_S = 140 bar: each metering edge
+# passing the demand (the electronics' opening below 1) and fully open (the demand above what it can pass)
+VALVE_STATES = {
+    "lifting, edge A metering": ([76e5, 30e5, 78e5, 31e5, 3.0e5, 75.9e5, 0.999], 100.0, 1.0),
+    "lifting, edge A fully open": ([76e5, 30e5, 125e5, 31e5, 3.0e5, 75.9e5, 0.999], 300.0, 1.0),
+    "lowering, edge A metering": ([60e5, 12e5, 59.9e5, 12.5e5, 3.0e5, 59.9e5, 0.98], -250.0, 1.0),
+    "lowering, edge A fully open": ([60e5, 12e5, 7e5, 12.5e5, 3.0e5, 7e5, 0.98], -300.0, 1.0),
+    "holding, spool centred": ([75e5, 3.0e5, 40e5, 2.97e5, 3.0e5, 3.2e5, 0.02], 0.0, 0.0),
+}
+
+
+def _jacobian_error(state, speed, command, parameters) -> tuple[float, tuple]:
+    """The largest difference between the analytic Jacobian and central differences, each row relative to
+    its largest entry (rows are pressure rates in Pa/s per Pa), and where it is."""
     y = np.array(state, dtype=float)
     derivative = np.zeros(circuit.STATE_COUNT)
     jacobian = np.zeros((circuit.STATE_COUNT, circuit.STATE_COUNT))
@@ -162,10 +172,21 @@ def test_analytic_jacobian_matches_finite_differences(case):
             minus, speed, 0.2, 0.01, command, parameters, low, jacobian.copy(), False, *work
         )
         numeric[:, column] = (high - low) / (2 * delta)
-    # each row relative to its largest entry (rows are pressure rates in Pa/s per Pa)
-    scale = np.abs(numeric).max(axis=1, keepdims=True)
+    scale = np.maximum(np.abs(numeric).max(axis=1, keepdims=True), 1e-300)
     error = np.abs(jacobian - numeric) / scale
-    assert error.max() <= 1e-5, np.unravel_index(error.argmax(), error.shape)
+    return float(error.max()), np.unravel_index(error.argmax(), error.shape)
+
+
+@pytest.mark.parametrize("case", list(STATES))
+def test_analytic_jacobian_matches_finite_differences(case):
+    error, where = _jacobian_error(*STATES[case], parameter_array())
+    assert error <= 1e-5, where
+
+
+@pytest.mark.parametrize("case", list(VALVE_STATES))
+def test_the_valve_controlled_circuits_jacobian_matches_finite_differences(case):
+    error, where = _jacobian_error(*VALVE_STATES[case], parameter_array({"line_supply": 1.0}))
+    assert error <= 1e-5, where
 
 
 def test_cylinder_force_is_eq_4_28():
