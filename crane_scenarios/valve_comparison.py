@@ -1,0 +1,275 @@
+"""Pump control against valve control: the runs, table and figure of docs/valve-control.md.
+
+``python -m crane_scenarios.valve_comparison [--out DIR] [--system SSP] [--valve-fmu FMU]`` runs the
+benchmark's controller on two trajectories (the benchmark's 2800 rpm one and the 1000 rpm one, each with its
+static hold and reopening), once with the rig's pump-controlled hydraulics and once with
+CraneValveHydraulics swapped in (``--fmu hydraulics=...``), and the benchmark again at other supply
+pressures; it writes ``DIR/valve-comparison.md`` (the tables) and ``DIR/valve-control.png`` (the figure),
+and keeps each run's results under ``DIR/runs/``. Nothing is tuned: every run is the scenario as it is,
+with the valve's parameters at their documented defaults but the supply pressure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from crane_build import ROOT
+from crane_scenarios.runner import run_scenario
+
+__all__ = ["CASES", "LOSS_GROUPS", "Case", "comparison_row", "main", "markdown_tables"]
+
+BAR = 1.0e5
+SUPPLY_PRESSURE = "hydraulics.supply_pressure"
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run of the comparison: a trajectory, the hydraulics (``pump`` or ``valve``) and its settings."""
+
+    trajectory: str
+    hydraulics: str
+    parameters: dict[str, Any] = field(default_factory=dict)
+    stop_time: float | None = None
+
+    @property
+    def name(self) -> str:
+        """A folder name: ``benchmark-valve-140bar``."""
+        slug = "benchmark" if self.trajectory.startswith("benchmark") else "1000rpm"
+        if self.hydraulics == "pump":
+            return f"{slug}-pump"
+        return f"{slug}-valve-{self.supply_pressure / BAR:.0f}bar"
+
+    @property
+    def supply_pressure(self) -> float:
+        """[Pa] the valve-controlled crane's p_S (its default unless the case sets it)."""
+        from crane_models.hydraulics.parameters import VALVE_CONTROL_PARAMETERS
+
+        default = next(spec.default for spec in VALVE_CONTROL_PARAMETERS if spec.name == "supply_pressure")
+        return float(self.parameters.get(SUPPLY_PRESSURE, default))
+
+
+_BENCHMARK = "benchmark (2800 rpm)"
+_SLOW = "1000 rpm trajectory"
+_ONE_THOUSAND_RPM = {"controller.trajectory": 0}  # TrajectoryVariant.BENCHMARK_1000_RPM
+CASES = (
+    Case(_BENCHMARK, "pump"),
+    Case(_BENCHMARK, "valve"),
+    Case(_SLOW, "pump", _ONE_THOUSAND_RPM, 37.0),
+    Case(_SLOW, "valve", _ONE_THOUSAND_RPM, 37.0),
+    *(Case(_BENCHMARK, "valve", {SUPPLY_PRESSURE: pressure * BAR}) for pressure in (120.0, 170.0, 200.0)),
+)
+"""The comparison's runs: the two trajectories with both hydraulics, then the benchmark at other p_S."""
+
+LOSS_GROUPS = {
+    "drive (motor, converter, brake resistor)": ("motor", "converter", "brake_resistor"),
+    "pump (friction, leakage)": ("pump_friction", "pump_leakage"),
+    "proportional valve": ("proportional_valve",),
+    "rig valves (POCVs, check, relief, orifice, 3/2)": (
+        "pocv",
+        "check_valves",
+        "relief_valves",
+        "orifice",
+        "directional_valve",
+    ),
+    "boom (friction, damping)": ("boom_friction", "boom_damping"),
+}
+"""The losses of the energy balance (crane_scenarios/energy_balance.py), in the figure's groups."""
+
+
+def comparison_row(case: Case, summary: dict[str, Any]) -> dict[str, Any]:
+    """The figures of one run from its summary.json: energies [J], tracking [mm], the run's verdicts."""
+    balance = summary["energy_balance"]
+    losses = balance["losses_J"]
+    return {
+        "case": case.name,
+        "trajectory": case.trajectory,
+        "hydraulics": case.hydraulics,
+        "supply_pressure_bar": case.supply_pressure / BAR if case.hydraulics == "valve" else None,
+        "drawn_J": balance["electrical_drawn_J"],
+        "fed_back_J": balance["electrical_fed_back_J"],
+        "net_electrical_J": balance["electrical_drawn_J"] - balance["electrical_fed_back_J"],
+        **{group: sum(losses.get(name, 0.0) for name in names) for group, names in LOSS_GROUPS.items()},
+        "stored_change_J": sum(balance["stored_changes_J"].values()),
+        "residual_J": balance["residual_J"],
+        "mean_error_mm": summary["mean_abs_position_error_mm"],
+        "max_error_mm": summary["max_abs_position_error_mm"],
+        "position_drop_mm": summary["position_drop_mm"],
+        "demands_met": summary["demands_met"],
+        "cycle": "completed"
+        if summary["cycle_completed"]
+        else "missing " + ", ".join(summary["missing_stages"]),
+    }
+
+
+def _number(value: float | None, digits: int = 0) -> str:
+    return "-" if value is None else f"{value:,.{digits}f}".replace(",", " ")
+
+
+def markdown_tables(rows: Sequence[dict[str, Any]]) -> str:
+    """The energy table (kJ) and the tracking table (mm) of the rows, as Markdown."""
+    lines = [
+        "| run | net electrical energy | drive | pump | proportional valve | rig valves | boom | "
+        "stored change | balance residual |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for row in rows:
+        groups = [_number(row[group] / 1e3, 2) for group in LOSS_GROUPS]
+        lines.append(
+            f"| {_label(row)} | {_number(row['net_electrical_J'] / 1e3, 2)} kJ | "
+            + " | ".join(groups)
+            + f" | {row['stored_change_J']:+.1f} J | {row['residual_J']:+.1e} J |"
+        )
+    lines += [
+        "",
+        "| run | mean abs(x - x_ref) | max abs(x - x_ref) | position drop at reopening | hard demands "
+        "| cycle |",
+        "|---|---|---|---|---|---|",
+    ]
+    for row in rows:
+        lines.append(
+            f"| {_label(row)} | {_number(row['mean_error_mm'], 3)} mm | {_number(row['max_error_mm'], 3)} mm"
+            f" | {_number(row['position_drop_mm'], 3)} mm | {'met' if row['demands_met'] else 'NOT met'} "
+            f"| {row['cycle']} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _label(row: dict[str, Any]) -> str:
+    if row["hydraulics"] == "pump":
+        return f"{row['trajectory']}, pump-controlled"
+    return f"{row['trajectory']}, valve-controlled, p_S = {row['supply_pressure_bar']:.0f} bar"
+
+
+def run_case(case: Case, system: Path, valve_fmu: Path, out: Path) -> tuple[dict[str, Any], Any]:
+    """Run one case; (its summary, its result)."""
+    result, _, _ = run_scenario(
+        "benchmark",
+        out_dir=out / case.name,
+        parameters=case.parameters,
+        fmu={"hydraulics": valve_fmu} if case.hydraulics == "valve" else None,
+        stop_time=case.stop_time,
+        system=system,
+        progress=False,
+    )
+    if result.status != "completed":
+        raise RuntimeError(f"{case.name}: the run stopped ({result.status}): {result.error}")
+    return result.summary, result
+
+
+def draw(rows: Sequence[dict[str, Any]], tracking: dict[str, Any], path: Path) -> Path:
+    """The comparison's figure: where the electrical energy goes in each run, the supply pressure's effect,
+    and the benchmark's tracking error with each hydraulics."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(3, 1, figsize=(10.0, 12.0), gridspec_kw={"height_ratios": [1.6, 1.0, 1.0]})
+    default = Case(_BENCHMARK, "valve").supply_pressure / BAR
+    main_rows = [row for row in rows if row["hydraulics"] == "pump" or row["supply_pressure_bar"] == default]
+    labels = [_label(row).replace(", p_S", "\np_S") for row in main_rows]
+    left = np.zeros(len(main_rows))
+    colours = plt.get_cmap("tab10").colors
+    for index, group in enumerate(LOSS_GROUPS):
+        widths = np.array([row[group] / 1e3 for row in main_rows])
+        axes[0].barh(labels, widths, left=left, color=colours[index], label=group)
+        left += widths
+    for position, row in enumerate(main_rows):
+        axes[0].plot(row["net_electrical_J"] / 1e3, position, "k|", markersize=22)
+        axes[0].annotate(
+            f"{row['net_electrical_J'] / 1e3:.1f} kJ net",
+            (row["net_electrical_J"] / 1e3, position),
+            xytext=(6, -4),
+            textcoords="offset points",
+            fontsize=8,
+        )
+    axes[0].invert_yaxis()
+    axes[0].set_xlabel("energy [kJ]: the losses stacked, | the net electrical energy (drawn - fed back)")
+    axes[0].legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2)
+    axes[0].set_title("Where the electrical energy goes")
+
+    valve_rows = sorted(
+        (row for row in rows if row["hydraulics"] == "valve" and row["trajectory"] == _BENCHMARK),
+        key=lambda row: row["supply_pressure_bar"],
+    )
+    pressures = [row["supply_pressure_bar"] for row in valve_rows]
+    axes[1].plot(
+        pressures, [row["net_electrical_J"] / 1e3 for row in valve_rows], "ko-", label="net electrical"
+    )
+    axes[1].plot(
+        pressures,
+        [row["proportional valve"] / 1e3 for row in valve_rows],
+        "s-",
+        color=colours[2],
+        label="proportional valve, throttling",
+    )
+    pump = next(row for row in rows if row["hydraulics"] == "pump" and row["trajectory"] == _BENCHMARK)
+    axes[1].axhline(
+        pump["net_electrical_J"] / 1e3, color="tab:blue", linestyle="--", label="pump-controlled, net"
+    )
+    for row in valve_rows:
+        axes[1].annotate(
+            f"mean |e| {row['mean_error_mm']:.2f} mm" + ("" if row["demands_met"] else " (demands NOT met)"),
+            (row["supply_pressure_bar"], row["net_electrical_J"] / 1e3),
+            xytext=(4, 6),
+            textcoords="offset points",
+            fontsize=8,
+        )
+    axes[1].set_xlabel("supply pressure p_S [bar]")
+    axes[1].set_ylabel("energy [kJ]")
+    axes[1].legend(fontsize=8)
+    axes[1].set_title("Benchmark, valve-controlled: the supply pressure's effect")
+
+    for name, (time, error) in tracking.items():
+        axes[2].plot(time[1:], 1e3 * error[1:], linewidth=0.8, label=name)  # row 0: the start values
+    axes[2].set_xlabel("time [s]")
+    axes[2].set_ylabel("x_ref - x [mm]")
+    axes[2].legend(fontsize=8)
+    axes[2].set_title("Benchmark: position error (hold and reopening included)")
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return path
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m crane_scenarios.valve_comparison", description=__doc__)
+    parser.add_argument("--out", type=Path, default=ROOT / "out" / "valve-comparison")
+    parser.add_argument("--system", type=Path, default=ROOT / "build" / "crane.ssp")
+    parser.add_argument(
+        "--valve-fmu", type=Path, default=ROOT / "build" / "fmus" / "CraneValveHydraulics.fmu"
+    )
+    arguments = parser.parse_args(argv)
+    for path in (arguments.system, arguments.valve_fmu):
+        if not path.is_file():
+            print(f"error: {path} does not exist: run `python build.py` first", file=sys.stderr)
+            return 2
+    out = arguments.out
+    rows, tracking = [], {}
+    for case in CASES:
+        print(f"running {case.name} ...", flush=True)
+        summary, result = run_case(case, arguments.system, arguments.valve_fmu, out / "runs")
+        rows.append(comparison_row(case, summary))
+        if case in CASES[:2]:  # the benchmark with each hydraulics
+            error = result.column("controller.cylinder_position_reference") - result.column(
+                "mechanics.cylinder_position"
+            )
+            tracking[_label(rows[-1])] = (result.column("time"), error)
+    tables = markdown_tables(rows)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "valve-comparison.md").write_text(tables, encoding="utf-8")
+    figure = draw(rows, tracking, out / "valve-control.png")
+    print(tables)
+    print(f"tables  {out / 'valve-comparison.md'}\nfigure  {figure}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,48 @@
+"""The valve-controlled crane: CraneValveHydraulics swapped for the hydraulics with ``--fmu`` (slow).
+
+Tolerance: the energy balance within 0.1 % of the energy moved, as the pump-controlled crane's
+(tests/scenarios/test_energy_balance.py; measured 1.3e-9 on the benchmark).
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from crane_scenarios.valve_comparison import CASES, comparison_row, markdown_tables
+from tests.shared_run import ROOT
+
+pytestmark = pytest.mark.slow
+
+
+def test_the_valve_controlled_fmu_runs_the_benchmark_through_the_command_line(
+    run_cli_main, crane_fmu, scenario_run, tmp_path
+):
+    """``python -m master run benchmark --fmu hydraulics=CraneValveHydraulics.fmu``: the benchmark
+    unchanged, its hard demands met, the energy balance closed with the proportional valve's throttling among
+    the losses and nothing fed back; docs/valve-control.md's benchmark rows are this run's and the
+    pump-controlled benchmark's."""
+    fmu = crane_fmu("valve_hydraulics")
+    done = run_cli_main(
+        "run", "benchmark", "--fmu", f"hydraulics={fmu}", "--out", str(tmp_path), "--no-progress"
+    )
+    assert done.returncode == 0, done.stderr
+    assert "loss: proportional valve, throttling" in done.stdout
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "completed"
+    assert summary["demands_met"] is True, summary["failed_demands"]
+    balance = summary["energy_balance"]
+    moved = balance["electrical_drawn_J"] + balance["electrical_fed_back_J"]
+    assert abs(balance["residual_J"]) <= 1e-3 * moved
+    assert balance["losses_J"]["proportional_valve"] > 0.1 * moved
+    assert balance["electrical_fed_back_J"] == 0.0
+    assert summary["energy_loss_proportional_valve_J"] == balance["losses_J"]["proportional_valve"]
+    pump, _ = scenario_run("benchmark")
+    rows = [comparison_row(CASES[0], pump.summary), comparison_row(CASES[1], summary)]
+    assert [row["case"] for row in rows] == ["benchmark-pump", "benchmark-valve-140bar"]
+    page = (ROOT / "docs" / "valve-control.md").read_text(encoding="utf-8")
+    benchmark_rows = [line for line in markdown_tables(rows).splitlines() if line.startswith("| benchmark")]
+    assert len(benchmark_rows) == 4  # two runs in each table
+    for line in benchmark_rows:
+        assert line in page, line
