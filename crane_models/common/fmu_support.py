@@ -17,8 +17,12 @@ each with a unit, a description and, for parameters and inputs, an allowed range
     Build the physics objects from the parameter values here and compile numba kernels here (pythonfmu
     instantiates the class at build time, so ``__init__`` must stay cheap and must not compile).
 ``advance(current_time, step_size)``
-    Compute one communication step from the current inputs and write the outputs. Raise :class:`ModelError`
-    with a message to refuse a step (for example a Newton iteration that did not converge).
+    Compute one communication step from the current inputs and write the outputs: all of them at once with
+    :meth:`CraneFmu.write_outputs` (a list, one value per output in the order of the declarations), or one
+    at a time as ``self.<name> = value``. The outputs' values live in one list of the instance that class
+    attributes of the FMU class read (so that a host's get of outputs is one C call), not in ``vars(self)``.
+    Raise :class:`ModelError` with a message to refuse a step (for example a Newton iteration that did not
+    converge).
 ``state_arrays() -> dict[str, numpy.ndarray]`` and ``load_state_arrays(arrays)``
     The internal state that is not an FMI variable (integrator states, filter memories, energy integrals), for
     ``fmi2GetFMUstate``/``fmi2SetFMUstate``/serialisation. Return copies; load by copying in.
@@ -98,6 +102,47 @@ def _tuple_reader(names: list[str]) -> Any:
         single = operator.attrgetter(names[0])
         return lambda instance: (single(instance),)
     return operator.attrgetter(*names)
+
+
+def _output_list_reader(positions: list[int], count: int) -> Any:
+    """A function returning the list of the outputs at ``positions`` of an instance's output list (``count``
+    long), in one C call: a copy of the whole list when the positions are all of them in order (a host
+    fetching every output), else one ``itemgetter``."""
+    if not positions:
+        return lambda instance: []
+    if positions == list(range(count)):
+        return lambda instance: instance._output_values.copy()
+    if len(positions) == 1:
+        single = positions[0]
+        return lambda instance: [instance._output_values[single]]
+    pick = operator.itemgetter(*positions)
+    return lambda instance: list(pick(instance._output_values))
+
+
+class _OutputSlot:
+    """The class attribute of one output: its value lives at ``position`` in the instance's list
+    ``_output_values``, which :meth:`CraneFmu.write_outputs` replaces whole each step.
+
+    The list is never changed in place: setting one output through the attribute (``self.y = 1.0``, an FMU
+    state being set) puts a changed copy in its place, so that a list saved before a step keeps its values
+    and a refused step goes back to it by reference.
+    """
+
+    __slots__ = ("name", "position")
+
+    def __init__(self, name: str, position: int) -> None:
+        self.name = name
+        self.position = position
+
+    def __get__(self, instance: Any, owner: type | None = None) -> Any:
+        if instance is None:
+            return self
+        return instance._output_values[self.position]
+
+    def __set__(self, instance: Any, value: Any) -> None:
+        values = list(instance._output_values)
+        values[self.position] = value
+        instance._output_values = values
 
 
 def _within_bounds_checker(names: list[str], bounds: list[tuple[float, float]]) -> Any:
@@ -350,8 +395,10 @@ class CraneFmu:
         self._list_writers: dict[str, dict[tuple[int, ...], tuple[str, ...]]] = {
             t: {} for t in self._readable
         }
-        self._outputs_after_step: tuple | list | None = None  # the outputs as the last good step left them
-        self._written_outputs: list | None = None  # the outputs write_outputs wrote in this step
+        # the outputs' values in the order of their declarations (the _OutputSlot class attributes read
+        # them); replaced whole, never changed in place
+        self._output_values: list = []
+        self._output_positions: dict[int, int] = {}  # value reference of an output: its position in the list
         self._within_bounds: Any = None  # the per-step range check (_prepare_step_checks)
         self._parameter_names: list[str] = []
         self._variable_units: dict[str, str] = {}
@@ -424,10 +471,25 @@ class CraneFmu:
             self._checked_every_step.append(self._checked_inputs[-1])
 
     def output(self, name: str, start: float | int | bool, unit: str = "", description: str = "") -> None:
-        """Declare an output with an exact initial value (so that ``fmpy validate`` accepts the FMU)."""
+        """Declare an output with an exact initial value (so that ``fmpy validate`` accepts the FMU).
+
+        Its value is kept in the instance's output list, read through a class attribute of the FMU class
+        (:class:`_OutputSlot`), so that :meth:`write_outputs` is one assignment and a host's get of outputs
+        one C call on that list; ``self.<name>`` reads and sets it as before.
+        """
+        position = len(self._output_names)
+        slot = type(self).__dict__.get(name)
+        if slot is None:
+            setattr(type(self), name, _OutputSlot(name, position))
+        elif not (isinstance(slot, _OutputSlot) and slot.position == position):
+            raise TypeError(
+                f"{name}: output number {position} of {type(self).__name__}, which already has the class "
+                f"attribute {slot!r} (every instance of a class declares the same outputs in the same order)"
+            )
+        self._output_names.append(name)
+        self._output_values = [*self._output_values, start]
         variability = "continuous" if isinstance(start, float) else "discrete"
         self._declare(name, start, "output", variability, unit, description, None, None)
-        self._output_names.append(name)
 
     def _declare(
         self,
@@ -474,6 +536,8 @@ class CraneFmu:
         self._readable[type_name][reference] = operator.attrgetter(name)
         if causality in ("input", "parameter"):
             self._settable[type_name][reference] = name
+        if causality == "output":
+            self._output_positions[reference] = len(self._output_names) - 1
         if causality == "parameter":
             self._parameter_names.append(name)
             if variability == "fixed":
@@ -530,14 +594,17 @@ class CraneFmu:
         """Restore the internal state returned by :meth:`state_arrays`."""
 
     def write_outputs(self, values: list) -> None:
-        """Set every output attribute, in the order of the declarations, from ``values`` (one value each; a
-        list the caller does not keep: ``array.tolist()``), in one dict update: a fifth of the cost of a
-        setattr each. In ``advance`` it also spares the step reading the outputs back for its finite-output
-        guard."""
-        # pythonfmu reads the outputs as plain instance attributes; strict=False: the length check would
-        # cost a quarter of the update
-        vars(self).update(zip(self._output_names, values, strict=False))
-        self._written_outputs = values
+        """Set every output, in the order of the declarations, from ``values`` (one value each; a list the
+        caller does not keep or change afterwards: ``array.tolist()``). The list becomes the outputs' store
+        itself: one assignment, where a dict update of the output attributes cost about 50 ns an output."""
+        self._output_values = values
+
+    def write_outputs_by_name(self, values: dict[str, Any]) -> None:
+        """Set the outputs named in ``values`` (the others keep their values), in one new output list."""
+        outputs = list(self._output_values)
+        for name, value in values.items():
+            outputs[self._output_names.index(name)] = value
+        self._output_values = outputs
 
     def checkpoint(self) -> Any:
         """The internal state saved before each step, to roll back a refused one (default:
@@ -563,7 +630,6 @@ class CraneFmu:
             return
         self._in_initialization_mode = False
         self._initialization_done = True
-        self._outputs_after_step = None
         problem = self._first_problem(self._checked_parameters) or self._first_problem(self._checked_inputs)
         if problem is None:
             self._prepare_step_checks()
@@ -600,26 +666,18 @@ class CraneFmu:
         if problem is not None:
             return self._refuse(problem)
         self._accepted_step_size = step_size
-        saved_outputs = self._outputs_after_step
-        if saved_outputs is None:
-            saved_outputs = self._read_outputs(self)
+        saved_outputs = self._output_values  # never changed in place: a refused step goes back to it
         saved_state = self.checkpoint()
-        self._written_outputs = None
         try:
             self.advance(current_time, step_size)
-            outputs = self._written_outputs  # all of them, if the model wrote them with write_outputs
-            if outputs is None:
-                outputs = self._read_outputs(self)
-            problem = self._first_non_finite_output(outputs)
+            problem = self._first_non_finite_output(self._output_values)
         except ModelError as error:
             problem = str(error)
         except Exception as error:  # an exception escaping here would be fatal
             problem = f"step at t = {current_time!r} s failed: {type(error).__name__}: {error}"
         if problem is None:
-            self._outputs_after_step = outputs  # what the next step falls back to if it is refused
             return True
-        for name, value in zip(self._output_names, saved_outputs, strict=True):
-            setattr(self, name, value)
+        self._output_values = saved_outputs
         self.restore(saved_state)
         return self._refuse(problem)
 
@@ -660,7 +718,6 @@ class CraneFmu:
         checked = self._checked_every_step
         bounds = [(max(v.minimum, -sys.float_info.max), min(v.maximum, sys.float_info.max)) for v in checked]
         self._within_bounds = _within_bounds_checker([v.name for v in checked], bounds)
-        self._read_outputs = _tuple_reader(self._output_names)
 
     def _values_within_bounds(self) -> bool:
         """True if every checked input is finite and in range (NaN fails every comparison)."""
@@ -673,8 +730,8 @@ class CraneFmu:
                 return problem
         return None
 
-    def _first_non_finite_output(self, values: tuple) -> str | None:
-        """The message for the first output in ``values`` (read by ``_read_outputs``) that is not finite."""
+    def _first_non_finite_output(self, values: list) -> str | None:
+        """The message for the first output in ``values`` (the output list) that is not finite."""
         if math.isfinite(sum(values)):  # a third of the cost of testing each; an overflow tests each below
             return None
         for name, value in zip(self._output_names, values, strict=True):
@@ -702,7 +759,11 @@ class CraneFmu:
             return read(self)
         readers = self._readable[type_name]
         if all(vr in readers for vr in vrs):
-            read = _list_reader([self.vars[vr].name for vr in vrs])
+            positions = [self._output_positions.get(vr) for vr in vrs]
+            if None in positions:  # not only outputs: by attribute
+                read = _list_reader([self.vars[vr].name for vr in vrs])
+            else:
+                read = _output_list_reader(positions, len(self._output_names))
             if len(self._list_readers[type_name]) < _REMEMBERED_LISTS:
                 self._list_readers[type_name][key] = read
             return read(self)
@@ -831,7 +892,6 @@ class CraneFmu:
         self._in_initialization_mode = self._in_initialization_mode and not self._initialization_done
         self._failed_permanently = failed
         self._pending_problem = None
-        self._outputs_after_step = None
         if self._initialized:
             self._prepare_step_checks()
 

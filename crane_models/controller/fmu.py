@@ -14,13 +14,14 @@ import numpy as np
 
 from ..common.fmu_support import CraneFmu, ModelError, samples_in_step
 from .compiled_supervisor import COMMAND_FIELDS, CompiledSupervisor
-from .fmu_variables import OUTPUT_FIELDS, VARIABLES, controller_settings_of
+from .fmu_variables import OUTPUT_FIELDS, OUTPUTS, VARIABLES, controller_settings_of
 from .mode_logic import FALLBACK_OF_REASON, FALLBACK_TEXTS, SENSOR_NAMES, Mode
 from .rig_constants import SAMPLE_TIME
 from .supervisor import ControllerError, ControllerSettings, Measurements
 
-_OUTPUT_NAMES = tuple(OUTPUT_FIELDS)
-# the outputs in the order of the compiled supervisor's command vector (the fields of supervisor.Commands)
+# the outputs, in the order of their declarations, are the compiled supervisor's command vector (the fields
+# of supervisor.Commands)
+assert tuple(output.name for output in OUTPUTS) == tuple(OUTPUT_FIELDS)
 assert tuple(OUTPUT_FIELDS.values()) == COMMAND_FIELDS
 _POCV_OPEN, _MODE, _REASON, _WARNING = (
     COMMAND_FIELDS.index(name) for name in ("pocv_open", "mode", "mode_change_reason", "controller_warning")
@@ -69,15 +70,14 @@ class CraneController(CraneFmu):
         changes = supervisor.run(samples, float(self.mode))
         if changes:
             self._report_mode_changes(current_time, changes)
-        # The outputs are plain instance attributes (pythonfmu's getters read them by name): one list from the
-        # command vector, its Boolean and Integer outputs converted, and one dict update (strict=False: one
-        # value per name).
+        # The outputs are one list from the command vector (in the order of their declarations), its Boolean
+        # and Integer outputs converted.
         values = supervisor.commands.tolist()
         values[_POCV_OPEN] = values[_POCV_OPEN] != 0.0
         values[_MODE] = int(values[_MODE])
         values[_REASON] = int(values[_REASON])
         values[_WARNING] = int(values[_WARNING])
-        vars(self).update(zip(_OUTPUT_NAMES, values, strict=False))
+        self.write_outputs(values)
 
     def _report_mode_changes(self, current_time: float, count: int) -> None:
         supervisor = self._supervisor

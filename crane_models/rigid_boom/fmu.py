@@ -42,7 +42,7 @@ class CraneRigidBoom(BoomFmuState, CraneFmu):
         motion = initial_motion_outputs(
             geometry_of(self), self.initial_boom_angle, self.initial_boom_angular_velocity
         )
-        vars(self).update(motion)
+        self.write_outputs_by_name(motion)
 
     def initialize_model(self):
         try:

@@ -140,6 +140,23 @@ def test_setting_an_output_is_ignored_and_refuses_the_next_step(probe, capfd):
     assert instance.step(1e-3, u=1.0) == FMI_OK  # the refusal concerned one step only
 
 
+def test_a_get_of_several_value_references_returns_each_in_the_hosts_order(probe):
+    """A list of outputs only is read from the FMU's output list (the whole list, or picked), a list with
+    other variables by attribute: the same values either way, in the host's order, repeats included."""
+    instance = probe()
+    instance.start(gain=3.0)
+    assert instance.step(0.0, u=1.0) == FMI_OK
+    y, gain, u, steps = (instance.variables[name].valueReference for name in ("y", "gain", "u", "steps"))
+    integral = 3.0 * 1.0 * 1e-3
+    assert instance.fmu.getReal([y]) == [integral]
+    assert instance.fmu.getReal([y, y]) == [integral, integral]
+    assert instance.fmu.getReal([gain, y, u]) == [3.0, integral, 1.0]
+    assert instance.fmu.getInteger([steps]) == [1]
+    assert instance.step(1e-3, u=-0.75) == FMI_DISCARD  # a NaN output: refused, the outputs kept
+    assert instance.fmu.getReal([u, y]) == [-0.75, integral]
+    assert instance.fmu.getInteger([steps]) == [1]
+
+
 def test_samples_in_step_with_exact_and_accumulated_time():
     """A 1 ms sampler: one sample a 1 ms step, 1-0-1-0 at 0.5 ms, five at 5 ms; also with time accumulated
     as t += h (ecos), which drifts from k h by about 1e-11 s over 2e4 steps."""
