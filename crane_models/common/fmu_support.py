@@ -291,31 +291,51 @@ class NumberAttributes:
 
 def fmi_get(type_name: str, convert: Any = None) -> Any:
     """The get function of an edition for ``type_name`` (``get_real = fmi_get("Real")``), with each value
-    passed through ``convert`` (bool, str) if given."""
+    passed through ``convert`` (bool, str) if given.
+
+    A value-reference list the host got before is read here, by its remembered reader, without a call of
+    :meth:`CraneFmu._get` (half a microsecond less a call: pythonfmu calls it for every fmi2Get)."""
     if convert is None:
 
         def get(self: CraneFmu, vrs: list[int]) -> list:
-            return self._get(type_name, vrs)
+            read = None if self._in_initialization_mode else self._list_readers[type_name].get(tuple(vrs))
+            return self._get(type_name, vrs) if read is None else read(self)
 
     else:
 
         def get(self: CraneFmu, vrs: list[int]) -> list:
-            return [convert(value) for value in self._get(type_name, vrs)]
+            read = None if self._in_initialization_mode else self._list_readers[type_name].get(tuple(vrs))
+            values = self._get(type_name, vrs) if read is None else read(self)
+            return [convert(value) for value in values]
 
     return get
 
 
 def fmi_set(type_name: str, convert: Any = None) -> Any:
-    """The set function of an edition for ``type_name``, the values passed through ``convert`` if given."""
+    """The set function of an edition for ``type_name``, the values passed through ``convert`` if given.
+
+    A list of inputs and tunable parameters the host set before is written here, by its remembered names
+    in one dict update, without a call of :meth:`CraneFmu._set`. pythonfmu makes both lists nvr long, so the
+    zip is not strict, and has no keyword argument: ``strict=False`` alone costs 0.25 us a call in Python
+    3.11, ``strict=True`` more (its length check)."""
     if convert is None:
 
         def set_values(self: CraneFmu, vrs: list[int], values: list) -> None:
-            self._set(type_name, vrs, values)
+            names = self._list_writers[type_name].get(tuple(vrs))
+            if names is None:
+                self._set(type_name, vrs, values)
+            else:
+                vars(self).update(zip(names, values))  # noqa: B905
 
     else:
 
         def set_values(self: CraneFmu, vrs: list[int], values: list) -> None:
-            self._set(type_name, vrs, [convert(value) for value in values])
+            names = self._list_writers[type_name].get(tuple(vrs))
+            values = [convert(value) for value in values]
+            if names is None:
+                self._set(type_name, vrs, values)
+            else:
+                vars(self).update(zip(names, values))  # noqa: B905
 
     return set_values
 
@@ -741,7 +761,7 @@ class CraneFmu:
 
     # ----------------------------------------------------------------------------------------------------
     # Getting and setting values: a host passes the same few value-reference lists every step, so each list
-    # is checked once and remembered with its reader (one attrgetter call for the whole list) or, for inputs
+    # is checked once and remembered with its reader (one C call for the whole list) or, for inputs
     # and tunable parameters, its names (one dict update) instead of pythonfmu's type checks and closures a
     # value. A set of an output, a local or an unknown value reference, a set of a fixed parameter after
     # initialisation and a get of an unknown value reference are not carried out and refuse the next step
@@ -801,12 +821,9 @@ class CraneFmu:
         return ", ".join(runs)
 
     def _set(self, type_name: str, vrs: list[int], values: list) -> None:
+        """A set of a value-reference list the edition's set function does not know yet (``fmi_set``): each
+        value checked, and a list of inputs and tunable parameters remembered with its names."""
         key = tuple(vrs)
-        known = self._list_writers[type_name].get(key)
-        if known is not None:  # inputs and tunable parameters: settable in every state
-            # pythonfmu makes both lists nvr long (strict=False: the check would cost a quarter of the update)
-            vars(self).update(zip(known, values, strict=False))
-            return
         names = self._settable[type_name]
         settable_in_every_state = all(vr in names and vr not in self._fixed_parameters for vr in vrs)
         if settable_in_every_state and len(self._list_writers[type_name]) < _REMEMBERED_LISTS:
