@@ -95,6 +95,7 @@ STORED_LABELS = {name: label for name, (_, label) in _STORED.items()}
 ENERGY_FIELDS = (
     "energy_drawn_J",
     "energy_fed_back_J",
+    "energy_net_electrical_J",
     *(f"energy_loss_{name}_J" for name in _LOSSES),
     *(f"energy_stored_{name}_J" for name in _STORED),
     "energy_swept_compression_J",
@@ -257,6 +258,7 @@ def energy_fields(balance: EnergyBalance | None) -> dict[str, float | None]:
     values = [
         balance.drawn,
         balance.fed_back,
+        balance.drawn - balance.fed_back,
         *(balance.losses.get(name, 0.0) for name in _LOSSES),  # 0: a component these hydraulics lack
         *(balance.stored_changes[name] for name in _STORED),
         balance.swept,

@@ -68,6 +68,8 @@ PLOTTED = (
     ("mean_abs_position_error_mm", "mean |x - x_ref| while tracking [mm]"),
     ("position_drop_mm", "position drop at reopening [mm]"),
     ("pressure_drop_bar", "p_A drop at reopening [bar]"),
+    ("energy_net_electrical_J", "net electrical energy [J]"),
+    ("energy_loss_pump_leakage_J", "pump leakage loss [J]"),
 )
 DEMAND_LINES = {"mean_abs_position_error_mm": 1.0, "position_drop_mm": 1.0}
 """The chapter 3 hard demands drawn as dashed lines on sweep.png (mm)."""
@@ -264,7 +266,8 @@ def plot_sweep(
     title: str = "",
     names: Sequence[str] = (),
 ) -> Path | None:
-    """The tracking error and the drops at the reopening against ``x``, one colour per ``group`` value.
+    """The tracking error, the drops at the reopening, the net electrical energy and the pump's leakage loss
+    against ``x``, one colour per ``group`` value.
 
     The other swept ``names`` (neither ``x`` nor ``group``) give each of their combinations a line style and
     marker of its own, so that a line joins only runs that differ in ``x``. The hard demands (1 mm) are dashed
