@@ -23,7 +23,16 @@ import numpy as np
 from crane_build import ROOT
 from crane_scenarios.runner import run_scenario
 
-__all__ = ["CASES", "LOSS_GROUPS", "Case", "comparison_row", "main", "markdown_tables"]
+__all__ = [
+    "CASES",
+    "LOSS_GROUPS",
+    "Case",
+    "comparison_row",
+    "main",
+    "markdown_tables",
+    "operating_point",
+    "operating_point_table",
+]
 
 BAR = 1.0e5
 SUPPLY_PRESSURE = "hydraulics.supply_pressure"
@@ -106,6 +115,50 @@ def comparison_row(case: Case, summary: dict[str, Any]) -> dict[str, Any]:
         if summary["cycle_completed"]
         else "missing " + ", ".join(summary["missing_stages"]),
     }
+
+
+def operating_point(case: Case, column: Any) -> dict[str, float]:
+    """Where a valve-controlled run's valve worked, from its recorded columns (``column(label)``) [bar]:
+    the flow-weighted drop across the P edge while lifting (P -> A) and while lowering (P -> B), the mean
+    rod-side pressure while lifting and the mean p_A while lowering, the highest p_A, and p_A - p_PA at the
+    end of the hold (the last row in the holding mode with the POCVs closed)."""
+    supply = case.supply_pressure
+    flow = column("hydraulics.supply_flow")[1:]  # row 0: the start values
+    opening = column("hydraulics.proportional_valve_opening")[1:]
+    line_A, line_B = column("hydraulics.pressure_pump_A")[1:], column("hydraulics.pressure_pump_B")[1:]
+    chamber_A, chamber_B = column("hydraulics.pressure_A")[1:], column("hydraulics.pressure_B")[1:]
+    lifting, lowering = (opening > 0.05) & (flow > 0.0), (opening < -0.05) & (flow > 0.0)
+    holding = np.flatnonzero(
+        (np.rint(column("controller.mode")[1:]) == 2) & (column("controller.pocv_open")[1:] < 0.5)
+    )
+    end_of_hold = holding[-1] if holding.size else None
+
+    def weighted(drop: np.ndarray, rows: np.ndarray) -> float:
+        return float(np.sum(flow[rows] * drop[rows]) / np.sum(flow[rows]) / BAR)
+
+    return {
+        "lifting_supply_edge_drop_bar": weighted(supply - line_A, lifting),
+        "lifting_rod_side_bar": float(np.mean(chamber_B[lifting]) / BAR),
+        "lowering_supply_edge_drop_bar": weighted(supply - line_B, lowering),
+        "lowering_piston_side_bar": float(np.mean(chamber_A[lowering]) / BAR),
+        "highest_pressure_A_bar": float(np.max(chamber_A) / BAR),
+        "end_of_hold_line_difference_bar": (
+            float((chamber_A[end_of_hold] - line_A[end_of_hold]) / BAR) if end_of_hold is not None else None
+        ),
+    }
+
+
+def operating_point_table(points: dict[str, dict[str, float]]) -> str:
+    """The valve-controlled runs' operating points (:func:`operating_point`) as Markdown [bar]."""
+    lines = [
+        "| run | P-A drop, lifting | p_B, lifting | P-B drop, lowering | p_A, lowering | highest p_A "
+        "| p_A - p_PA, end of hold |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for label, point in points.items():
+        values = [_number(value, 1) for value in point.values()]
+        lines.append(f"| {label} | " + " | ".join(f"{value} bar" for value in values) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def _number(value: float | None, digits: int = 0) -> str:
@@ -252,17 +305,19 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"error: {path} does not exist: run `python build.py` first", file=sys.stderr)
             return 2
     out = arguments.out
-    rows, tracking = [], {}
+    rows, tracking, points = [], {}, {}
     for case in CASES:
         print(f"running {case.name} ...", flush=True)
         summary, result = run_case(case, arguments.system, arguments.valve_fmu, out / "runs")
         rows.append(comparison_row(case, summary))
+        if case.hydraulics == "valve":
+            points[_label(rows[-1])] = operating_point(case, result.column)
         if case in CASES[:2]:  # the benchmark with each hydraulics
             error = result.column("controller.cylinder_position_reference") - result.column(
                 "mechanics.cylinder_position"
             )
             tracking[_label(rows[-1])] = (result.column("time"), error)
-    tables = markdown_tables(rows)
+    tables = markdown_tables(rows) + "\n" + operating_point_table(points)
     out.mkdir(parents=True, exist_ok=True)
     (out / "valve-comparison.md").write_text(tables, encoding="utf-8")
     figure = draw(rows, tracking, out / "valve-control.png")

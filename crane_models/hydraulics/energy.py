@@ -47,15 +47,14 @@ ENERGY_NAMES = (
 
 @njit(cache=True)
 def powers(y, motor_speed, parameters):
-    """Shaft power [W] (K_V (p_PA - p_PB) omega; in the valve-controlled crane the supply pump's, with its
-    losses) and the hydraulic powers [W] into chambers A and B."""
-    if parameters[LINE_SUPPLY] == VALVE_CONTROLLED:  # the supply pump's shaft (proportional_valve.py)
+    """Shaft power [W] (K_V (p_PA - p_PB) omega; in the valve-controlled crane the supply pump's, its
+    delivered and leaked flow times p_S - p_T) and the hydraulic powers [W] into chambers A and B."""
+    if parameters[LINE_SUPPLY] == VALVE_CONTROLLED:  # the supply pump's (proportional_valve.py)
         supply_flow = valve_operating_point(
             y[PRESSURE_PUMP_A], y[PRESSURE_PUMP_B], y[PRESSURE_ACCUMULATOR], motor_speed, parameters
         )[2]
-        shaft = (
-            supply_powers(supply_flow, y[PRESSURE_ACCUMULATOR], parameters)[0] * parameters[SUPPLY_PUMP_SPEED]
-        )
+        torque, friction_loss, _ = supply_powers(supply_flow, y[PRESSURE_ACCUMULATOR], parameters)
+        shaft = torque * parameters[SUPPLY_PUMP_SPEED] - friction_loss  # without friction, as the pump's
     else:
         shaft = pump.pump_torque(y[PRESSURE_PUMP_A], y[PRESSURE_PUMP_B], parameters) * motor_speed
     flow_A, flow_B = chamber_port_flows(y, parameters)

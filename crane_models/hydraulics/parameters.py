@@ -488,7 +488,7 @@ VALVE_CONTROL_PARAMETERS: tuple[ParameterSpec, ...] = (
         "Pa",
         10.0 * _BAR,
         350.0 * _BAR,
-        "p_S: pressure the pressure-compensated supply pump holds (the benchmark's highest p_A is 103 bar)",
+        "p_S: pressure the pressure-compensated supply pump holds (highest p_A: 103 bar in the benchmark)",
         "assumed, see docs/valve-control.md",
     ),
     ParameterSpec(

@@ -21,8 +21,9 @@ omega_ref; the flow it stands for is the pump's displacement flow Q_d = K_V eta_
 drive's response to omega_ref (eq 4.1-4.4, the same law and limits: the spool and its electronics are
 assumed as fast as the rig's servo drive, so that the two cranes differ in how the flow is made, not in
 how fast). The valve's electronics inverts the flow equation of the metering edge of line A at the measured
-pressures: u = Q_d / (K_v,A sqrt(dp_A)) (an electronic pressure compensation), clipped at full opening,
-so that the edge passes exactly Q_d while it can; fully open it passes what sqrt(dp_A) allows. The edge of
+pressures: u = Q_d / (K_v,A sqrt(dp_A)) (an electronic pressure compensation, down to a drop of
+MINIMUM_COMPENSATED_DROP), clipped at full opening, so that the edge passes exactly Q_d while it can; fully
+open it passes what sqrt(dp_A) allows. The edge of
 line B has the same opening: during a lift it meters the rod side out against the back pressure that
 builds up there, during a descent it fills the rod side from P.
 
@@ -48,7 +49,12 @@ from .parameters import (
 )
 from .valves import series_orifice_flow
 
-__all__ = ["metering_flows", "supply_powers", "valve_operating_point"]
+__all__ = ["MINIMUM_COMPENSATED_DROP", "metering_flows", "supply_powers", "valve_operating_point"]
+
+MINIMUM_COMPENSATED_DROP = 5.0e5
+"""[Pa] the smallest pressure drop across edge A the electronics compensates for (assumed): below it the
+opening stays the one that passes the demand at 5 bar, so that it is proportional to the demand near zero
+demand (no jump of the spool when the demand changes sign) and the compensation's gain stays finite."""
 
 
 @njit(cache=True)
@@ -58,6 +64,31 @@ def _full_opening_flow(pressure_drop: float, coefficient: float, parameters):
         pressure_drop, coefficient, parameters[VALVE_LAMINAR_RESISTANCE]
     )
     return flow, per_pressure
+
+
+@njit(cache=True)
+def _meter_edge_A(pressure_drop: float, demand: float, coefficient: float, parameters):
+    """Edge A as the electronics opens it for the flow demand |Q_d| [m^3/s] at the drop dp [Pa] across it
+    (in its flow direction): (Q, dQ/d dp, u, du/d dp), with Q the flow it passes and u >= 0 its opening.
+
+    u = |Q_d| / Q_full(dp), at most 1, and Q = |Q_d| exactly while u < 1. Below MINIMUM_COMPENSATED_DROP the
+    opening is the one that would pass the demand at that drop: the compensation's gain stays finite, and
+    the opening goes to 0 with the demand whatever the pressures."""
+    full, full_slope = _full_opening_flow(pressure_drop, coefficient, parameters)
+    if pressure_drop >= MINIMUM_COMPENSATED_DROP:
+        reference, reference_slope = full, full_slope
+    else:
+        reference, reference_slope = (
+            _full_opening_flow(MINIMUM_COMPENSATED_DROP, coefficient, parameters)[0],
+            0.0,
+        )
+    if reference <= demand:  # fully open
+        return full, full_slope, 1.0, 0.0
+    opening = demand / reference
+    opening_slope = -demand * reference_slope / (reference * reference)
+    if pressure_drop >= MINIMUM_COMPENSATED_DROP:
+        return demand, 0.0, opening, opening_slope  # d(u Q_full)/d dp = 0 here
+    return opening * full, opening * full_slope, opening, 0.0
 
 
 @njit(cache=True)
@@ -73,28 +104,22 @@ def metering_flows(
     Q_S >= 0 [m^3/s] through the P port.
     """
     demand = pump.displacement_flow(speed, parameters)
-    if demand == 0.0:  # no demand: the spool is centred and every edge closed
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     coefficient_A = parameters[PROPORTIONAL_VALVE_FLOW_COEFFICIENT]
     coefficient_B = coefficient_A * parameters[PROPORTIONAL_VALVE_AREA_RATIO]
     supply = parameters[SUPPLY_PRESSURE]
     if demand >= 0.0:  # extend: P -> A meters in, B -> T meters out
-        full, full_slope = _full_opening_flow(supply - pressure_pump_A, coefficient_A, parameters)
-        if full > demand:  # the electronics opens the edge to pass the demand exactly
-            opening = demand / full
-            flow_in, flow_in_per_line = demand, 0.0
-            opening_per_line = demand * full_slope / (full * full)  # d u / d p_PA
-        else:  # fully open; the P-port check valve stops any backflow
-            opening = 1.0
-            flow_in = max(full, 0.0)
-            flow_in_per_line = -full_slope if full > 0.0 else 0.0
-            opening_per_line = 0.0
+        flow_in, flow_in_slope, opening, opening_slope = _meter_edge_A(
+            supply - pressure_pump_A, demand, coefficient_A, parameters
+        )
+        if flow_in < 0.0:  # the P-port check valve stops any backflow into the supply
+            flow_in, flow_in_slope = 0.0, 0.0
+        opening_per_line = -opening_slope  # d u / d p_PA: the drop falls as p_PA rises
         out, out_slope = _full_opening_flow(pressure_pump_B - pressure_tank, coefficient_B, parameters)
         flow_out = opening * out
         throttling = flow_in * (supply - pressure_pump_A) + flow_out * (pressure_pump_B - pressure_tank)
         return (
             flow_in,
-            flow_in_per_line,
+            -flow_in_slope,
             0.0,
             -flow_out,
             -out * opening_per_line,
@@ -105,17 +130,9 @@ def metering_flows(
             flow_in,
         )
     # retract: A -> T meters out, P -> B meters in
-    full, full_slope = _full_opening_flow(pressure_pump_A - pressure_tank, coefficient_A, parameters)
-    if full > -demand:
-        opening = -demand / full
-        flow_out, out_per_line, out_per_tank = -demand, 0.0, 0.0
-        opening_per_line = demand * full_slope / (full * full)  # d u / d p_PA (u > 0 here)
-        opening_per_tank = -opening_per_line
-    else:
-        opening = 1.0
-        flow_out, out_per_line, out_per_tank = full, full_slope, -full_slope
-        opening_per_line = 0.0
-        opening_per_tank = 0.0
+    flow_out, out_slope, opening, opening_slope = _meter_edge_A(
+        pressure_pump_A - pressure_tank, -demand, coefficient_A, parameters
+    )
     into_B, into_B_slope = _full_opening_flow(supply - pressure_pump_B, coefficient_B, parameters)
     if into_B <= 0.0:  # the P-port check valve
         into_B, into_B_slope = 0.0, 0.0
@@ -123,12 +140,12 @@ def metering_flows(
     throttling = flow_out * (pressure_pump_A - pressure_tank) + flow_in * (supply - pressure_pump_B)
     return (
         -flow_out,
-        -out_per_line,
-        -out_per_tank,
+        -out_slope,
+        out_slope,
         flow_in,
-        into_B * opening_per_line,
+        into_B * opening_slope,
         -opening * into_B_slope,
-        into_B * opening_per_tank,
+        -into_B * opening_slope,
         -opening,
         throttling,
         flow_in,

@@ -146,7 +146,14 @@ VALVE_STATES = {
     "lifting, edge A fully open": ([76e5, 30e5, 125e5, 31e5, 3.0e5, 75.9e5, 0.999], 300.0, 1.0),
     "lowering, edge A metering": ([60e5, 12e5, 59.9e5, 12.5e5, 3.0e5, 59.9e5, 0.98], -250.0, 1.0),
     "lowering, edge A fully open": ([60e5, 12e5, 7e5, 12.5e5, 3.0e5, 7e5, 0.98], -300.0, 1.0),
-    "holding, spool centred": ([75e5, 3.0e5, 40e5, 2.97e5, 3.0e5, 3.2e5, 0.02], 0.0, 0.0),
+    "lifting, edge A below the compensated drop": (
+        [76e5, 30e5, 137e5, 31e5, 3.0e5, 75.9e5, 0.999],
+        20.0,
+        1.0,
+    ),
+    "lifting, line A above the supply": ([76e5, 30e5, 145e5, 31e5, 3.0e5, 75.9e5, 0.999], 50.0, 1.0),
+    "lowering, line A below the tank": ([60e5, 12e5, 2.0e5, 12.5e5, 3.0e5, 2.0e5, 0.98], -100.0, 1.0),
+    "lowering, line B above the supply": ([60e5, 12e5, 59.9e5, 145e5, 3.0e5, 59.9e5, 0.98], -100.0, 1.0),
 }
 
 

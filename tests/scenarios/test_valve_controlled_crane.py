@@ -1,7 +1,7 @@
 """The valve-controlled crane: CraneValveHydraulics swapped for the hydraulics with ``--fmu`` (slow).
 
-Tolerance: the energy balance within 0.1 % of the energy moved, as the pump-controlled crane's
-(tests/scenarios/test_energy_balance.py; measured 1.3e-9 on the benchmark).
+Tolerance: the energy balance within 1e-6 of the energy moved (measured 1.3e-9 on the benchmark: the
+integrators' accuracy).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ def test_the_valve_controlled_fmu_runs_the_benchmark_through_the_command_line(
 ):
     """``python -m master run benchmark --fmu hydraulics=CraneValveHydraulics.fmu``: the benchmark
     unchanged, its hard demands met, the energy balance closed with the proportional valve's throttling among
-    the losses and nothing fed back; docs/valve-control.md's benchmark rows are this run's and the
+    the losses; docs/valve-control.md's benchmark rows are this run's and the
     pump-controlled benchmark's."""
     fmu = crane_fmu("valve_hydraulics")
     done = run_cli_main(
@@ -34,9 +34,8 @@ def test_the_valve_controlled_fmu_runs_the_benchmark_through_the_command_line(
     assert summary["demands_met"] is True, summary["failed_demands"]
     balance = summary["energy_balance"]
     moved = balance["electrical_drawn_J"] + balance["electrical_fed_back_J"]
-    assert abs(balance["residual_J"]) <= 1e-3 * moved
+    assert abs(balance["residual_J"]) <= 1e-6 * moved
     assert balance["losses_J"]["proportional_valve"] > 0.1 * moved
-    assert balance["electrical_fed_back_J"] == 0.0
     assert summary["energy_loss_proportional_valve_J"] == balance["losses_J"]["proportional_valve"]
     pump, _ = scenario_run("benchmark")
     rows = [comparison_row(CASES[0], pump.summary), comparison_row(CASES[1], summary)]

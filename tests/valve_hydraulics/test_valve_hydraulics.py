@@ -16,7 +16,11 @@ import pytest
 from crane_models.hydraulics import circuit, energy_audit
 from crane_models.hydraulics.energy_audit import AUDIT_NAMES, STORED_ENERGY_NAMES
 from crane_models.hydraulics.parameters import VALVE_CONTROLLED, parameter_array, parameter_index
-from crane_models.hydraulics.proportional_valve import metering_flows, supply_powers
+from crane_models.hydraulics.proportional_valve import (
+    MINIMUM_COMPENSATED_DROP,
+    metering_flows,
+    supply_powers,
+)
 from crane_models.hydraulics.simulation import VALVE_OUTPUT_NAMES, InitialState, ValveHydraulicsModel
 from crane_models.hydraulics.valves import series_orifice_flow
 
@@ -74,11 +78,24 @@ def test_lowering_meters_the_piston_side_out_and_fills_the_rod_side_from_the_sup
 
 def test_no_demand_closes_every_edge_and_the_supply_never_takes_oil_back():
     assert metering_flows(80.0 * BAR, 30.0 * BAR, 3.0 * BAR, 0.0, PARAMETERS) == (0.0,) * 10
-    # the line above the supply pressure: the P port's check valve holds, the opening saturates
-    a, _, _, _, _, _, _, opening, throttling, supply = metering_flows(
-        SUPPLY + 5.0 * BAR, 30.0 * BAR, 3.0 * BAR, 50.0, PARAMETERS
-    )
-    assert a == 0.0 and supply == 0.0 and opening == 1.0 and throttling >= 0.0
+    # line A above the supply: the P port's check valve holds, and the opening is the one that would pass
+    # the demand at the smallest compensated drop; line B meters out through it
+    line_A, line_B, tank, speed = SUPPLY + 5.0 * BAR, 30.0 * BAR, 3.0 * BAR, 50.0
+    a, _, _, b, _, _, _, opening, throttling, supply = metering_flows(line_A, line_B, tank, speed, PARAMETERS)
+    reference = series_orifice_flow(MINIMUM_COMPENSATED_DROP, COEFFICIENT_A, LAMINAR)[0]
+    assert opening == pytest.approx(DISPLACEMENT * speed / reference, rel=1e-12) and 0.0 < opening < 1.0
+    assert a == 0.0 and supply == 0.0
+    out = series_orifice_flow(line_B - tank, COEFFICIENT_B, LAMINAR)[0]
+    assert b == pytest.approx(-opening * out, rel=1e-12)
+    assert throttling == pytest.approx(opening * out * (line_B - tank), rel=1e-12)
+
+
+@pytest.mark.parametrize("line_A", [3.0 * BAR, 3.5 * BAR, SUPPLY])
+def test_the_opening_goes_to_zero_with_the_demand_whatever_the_pressures(line_A):
+    """No jump of the spool when the demand changes sign, even with no drop across edge A."""
+    for speed in (1e-3, -1e-3):
+        opening = metering_flows(line_A, 30.0 * BAR, 3.0 * BAR, speed, PARAMETERS)[7]
+        assert abs(opening) < 1e-5
 
 
 def standby_power(tank: float) -> float:
