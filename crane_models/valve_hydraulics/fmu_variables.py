@@ -16,15 +16,15 @@ from ..hydraulics.fmu_variables import (
     START_PARAMETERS,
     declared_parameters,
 )
-from ..hydraulics.parameters import VALVE_CONTROL_PARAMETERS
+from ..hydraulics.parameters import PARAMETERS, VALVE_CONTROL_PARAMETERS
 from ..hydraulics.simulation import VALVE_OUTPUT_NAMES
 
 _MEANING_HERE = {
-    "motor_natural_frequency": "omega_n of the flow demand's response to the speed reference (the drive's "
-    "eq 4.4: the valve assumed as fast as the rig's servo drive)",
-    "motor_damping_ratio": "zeta of the flow demand's response to the speed reference (eq 4.4)",
+    "motor_natural_frequency": "omega_n of the flow demand's response to the speed reference (the valve "
+    "assumed as fast as the rig's servo drive)",
+    "motor_damping_ratio": "zeta of the flow demand's response to the speed reference",
     "motor_speed_limit": "largest flow demand, as a speed of the rig's pump (3000 rpm)",
-    "motor_acceleration_limit": "largest rate of the flow demand, as a pump acceleration (eq 4.4)",
+    "motor_acceleration_limit": "largest rate of the flow demand, as a pump acceleration",
     "pump_displacement": "K_V: the flow demand per rad/s of the speed reference (the rig's pump)",
     "pump_volumetric_efficiency": "eta_p: factor on the flow demand K_V omega",
     "pump_internal_leakage_coefficient": "K_L,int of the supply pump: its leakage loss only",
@@ -56,12 +56,19 @@ _OUTPUT_MEANING_HERE = {
 }
 
 
-def _with_meaning(variable, meanings):
+def _with_meaning(variable, meanings, sources=None):
+    """The variable with its meaning here, and its source where it has one."""
     meaning = meanings.get(variable.name)
-    return variable if meaning is None else replace(variable, description=meaning)
+    if meaning is None:
+        return variable
+    source = (sources or {}).get(variable.name)
+    return replace(variable, description=meaning if source is None else f"{meaning} ({source})")
 
 
-MODEL_PARAMETERS_HERE = tuple(_with_meaning(variable, _MEANING_HERE) for variable in MODEL_PARAMETERS)
+_SOURCES = {spec.name: spec.source for spec in PARAMETERS}
+MODEL_PARAMETERS_HERE = tuple(
+    _with_meaning(variable, _MEANING_HERE, _SOURCES) for variable in MODEL_PARAMETERS
+)
 VALVE_PARAMETERS = declared_parameters(
     spec
     for spec in VALVE_CONTROL_PARAMETERS
