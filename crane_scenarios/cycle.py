@@ -12,7 +12,11 @@ position after the hold. Its **stages**, detected from the recorded contract col
 ``hold``
     The first row in mode 2 with the POCVs closed.
 ``pressure_build_up``
-    The first row in mode 3 after the hold starts.
+    The first row in mode 3 after the hold starts; or, where the controller left the hold without it
+    because the pressures already matched (its ``controller.mode_change_reason`` at that row is 3,
+    ``Reason.MOVE_REQUESTED_PRESSURE_MATCHED``: |p_A - p_PA| <= 2 bar, as in a valve-controlled crane whose
+    line keeps its pressure over the hold), the row where it left: the stage was not needed, and the
+    summary's ``stages_not_needed`` lists it.
 ``reopening``
     The first row after the hold starts with the POCVs open in mode 4 or 5.
 ``move_down``
@@ -65,6 +69,8 @@ FINAL_REST_WINDOW_S = 1.0
 FINAL_REST_TOLERANCE_M = 2e-3
 
 WARNING_COLUMN = "controller.controller_warning"
+REASON_COLUMN = "controller.mode_change_reason"
+"""Why the controller last changed its mode (crane_models/controller/mode_logic.py's ``Reason``)."""
 
 
 @dataclass(frozen=True)
@@ -134,6 +140,7 @@ SUMMARY_FIELDS = (
     "stage_times_s",
     "cycle_completed",
     "missing_stages",
+    "stages_not_needed",
     "tracking_error_covers",
     *(f"demand_{demand.name}" for demand in DEMANDS),
     "demands_met",
@@ -257,6 +264,28 @@ def detect_stages(column: Callable[[str], np.ndarray], step_size: float) -> dict
     return found
 
 
+def _left_the_hold(column: Callable[[str], np.ndarray], rows: Mapping[str, int | None]) -> int | None:
+    """The first row after the hold starts in another mode than holding (None: it never left)."""
+    hold = rows.get("hold")
+    if hold is None:
+        return None
+    left = np.flatnonzero(np.rint(column("controller.mode")[hold:]).astype(int) != HOLDING)
+    return hold + int(left[0]) if left.size else None
+
+
+def _build_up_not_needed(column: Callable[[str], np.ndarray], rows: Mapping[str, int | None]) -> bool:
+    """True if the run has no pressure build-up because the controller found the pressures matched when it
+    left the hold (mode change reason 3), and reopened from there."""
+    from crane_models.controller.mode_logic import Reason
+
+    if rows.get("pressure_build_up") is not None or rows.get("reopening") is None:
+        return False
+    left = _left_the_hold(column, rows)
+    if left is None:
+        return False
+    return round(float(column(REASON_COLUMN)[left])) == Reason.MOVE_REQUESTED_PRESSURE_MATCHED
+
+
 def tracking_error_covers(stage_rows: Mapping[str, int | None], tracked: bool) -> str | None:
     """Which part of the run the tracking figures (modes 1 and 5, :mod:`crane_scenarios.metrics`) cover."""
     if not tracked:
@@ -302,6 +331,10 @@ def evaluate_run(
     """
     time = column("time")
     rows = detect_stages(column, step_size) if len(time) > 1 else dict.fromkeys(STAGES)
+    not_needed = []
+    if REASON_COLUMN in labels and _build_up_not_needed(column, rows):
+        rows["pressure_build_up"] = _left_the_hold(column, rows)
+        not_needed.append("pressure_build_up")
     missing = [stage for stage in expected if rows[stage] is None]
     tracked = tracks_a_trajectory(parameters)
     flags = demand_flags(metrics, tracked, "reopening" in expected)
@@ -315,6 +348,7 @@ def evaluate_run(
         },
         "cycle_completed": (not missing) if expected else None,
         "missing_stages": missing,
+        "stages_not_needed": not_needed,
         "tracking_error_covers": tracking_error_covers(rows, has_tracking),
         **{f"demand_{name}": flag for name, flag in flags.items()},
         "demands_met": all(flags[name] for name in applicable) if applicable else None,

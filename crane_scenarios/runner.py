@@ -186,8 +186,12 @@ def verdict_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
     """(label, value) rows for printing: the stages, the cycle, the hard demands, the fallbacks."""
     expected = summary.get("expected_stages", [])
     times = summary.get("stage_times_s", {})
+    not_needed = summary.get("stages_not_needed") or []
     stages = [
-        f"{stage} {times[stage]:.3f} s" if times.get(stage) is not None else f"{stage} MISSING"
+        f"{stage} {times[stage]:.3f} s"
+        + (" (not needed: p_PA was within 2 bar of p_A)" if stage in not_needed else "")
+        if times.get(stage) is not None
+        else f"{stage} MISSING"
         for stage in STAGES
         if stage in expected or times.get(stage) is not None
     ]

@@ -44,7 +44,7 @@ from typing import Any
 from crane_scenarios.cycle import SWEEP_FIELDS
 from crane_scenarios.energy_balance import ENERGY_FIELDS
 from crane_scenarios.runner import METRIC_LABELS
-from crane_scenarios.scenario import SCENARIO_FOLDER, Scenario, load_scenario
+from crane_scenarios.scenario import ROOT, SCENARIO_FOLDER, Scenario, load_scenario
 from master.errors import MasterError
 from master.options import RunOptions
 from master.sweep import (
@@ -61,7 +61,7 @@ from master.sweep import (
 )
 
 SWEEP_FOLDER = SCENARIO_FOLDER / "sweeps"
-KNOWN_KEYS = {"description", "scenario", "stop_time", "parameters", "grid", "sample", "plot"}
+KNOWN_KEYS = {"description", "scenario", "stop_time", "parameters", "grid", "sample", "plot", "fmu"}
 FIGURES = (*METRIC_LABELS, *SWEEP_FIELDS, *ENERGY_FIELDS, *RUN_FIGURES)
 MAX_GROUPS = 10  # sweep.png draws one line per value of its group parameter, up to this many by default
 PLOTTED = (
@@ -123,6 +123,22 @@ def _plot_axis(plot: Mapping[str, Any], key: str, names: list[str], file: str) -
     return name
 
 
+def _replacements(table: Any, file: str) -> dict[str, Path]:
+    """``[fmu]``: ``component = "FILE.fmu"`` (relative paths from the project's folder), each file there."""
+    if not isinstance(table, Mapping) or not all(isinstance(value, str) for value in table.values()):
+        raise MasterError('[fmu] must be a table of component = "FILE.fmu"', file=file)
+    replacements = {}
+    for component, given in table.items():
+        path = Path(given) if Path(given).is_absolute() else ROOT / given
+        if not path.is_file():
+            raise MasterError(
+                f"[fmu] {component} = {given!r}: no such file ({path}; run `python build.py` first?)",
+                file=file,
+            )
+        replacements[component] = path.resolve()
+    return replacements
+
+
 def load_sweep(given: str | Path, system: str | Path | None = None) -> CraneSweep:
     """Read and check a sweep file; every problem is a MasterError naming the file and the key.
 
@@ -174,7 +190,8 @@ def load_sweep(given: str | Path, system: str | Path | None = None) -> CraneSwee
             "the crane system does not exist: run `python build.py` first or give --system",
             file=str(system_file),
         )
-    variables = settable_variables(system_file)
+    replacements = _replacements(content.get("fmu", {}), file)
+    variables = settable_variables(system_file, replacements)
     fixed = normalise_values(fixed, variables, "[parameters]", file)
     where = {name: ("[grid]" if name in content.get("grid", {}) else "[sample]") for name in space.names}
     points = [
@@ -189,7 +206,11 @@ def load_sweep(given: str | Path, system: str | Path | None = None) -> CraneSwee
     for index, point in enumerate(points):
         values = {**fixed, **point}
         definition = {"scenario": scenario.name, "stop_time": float(stop_time), "parameters": values}
-        options = RunOptions(stop_time=float(stop_time), parameters=values, progress=False)
+        if replacements:  # another FMU, another run (sweeps without [fmu] keep their run ids)
+            definition["fmu"] = {name: str(path) for name, path in replacements.items()}
+        options = RunOptions(
+            stop_time=float(stop_time), parameters=values, progress=False, fmu=dict(replacements)
+        )
         arguments = ["run", scenario.name, *options.command_line()]
         if system is not None:
             arguments += ["--system", str(system_file)]

@@ -111,9 +111,7 @@ def comparison_row(case: Case, summary: dict[str, Any]) -> dict[str, Any]:
         "max_error_mm": summary["max_abs_position_error_mm"],
         "position_drop_mm": summary["position_drop_mm"],
         "demands_met": summary["demands_met"],
-        "cycle": "completed"
-        if summary["cycle_completed"]
-        else "missing " + ", ".join(summary["missing_stages"]),
+        "cycle": _cycle(summary),
     }
 
 
@@ -159,6 +157,14 @@ def operating_point_table(points: dict[str, dict[str, float]]) -> str:
         values = [_number(value, 1) for value in point.values()]
         lines.append(f"| {label} | " + " | ".join(f"{value} bar" for value in values) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _cycle(summary: dict[str, Any]) -> str:
+    """The run's cycle verdict in a few words."""
+    if not summary["cycle_completed"]:
+        return "missing " + ", ".join(summary["missing_stages"])
+    not_needed = summary.get("stages_not_needed") or []
+    return "completed" + (f" ({', '.join(not_needed)} not needed)" if not_needed else "")
 
 
 def _number(value: float | None, digits: int = 0) -> str:

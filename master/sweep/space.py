@@ -163,8 +163,11 @@ def parameter_space(content: Mapping[str, Any], file: str) -> ParameterSpace:
     return ParameterSpace(names=[*grid[0], *sample[0]], points=points)
 
 
-def settable_variables(system: str | Path) -> dict[str, dict[str, VariableInfo]]:
-    """``{component: {variable: info}}`` from the modelDescription.xml of each FMU of ``system``.
+def settable_variables(
+    system: str | Path, replacements: Mapping[str, Path] | None = None
+) -> dict[str, dict[str, VariableInfo]]:
+    """``{component: {variable: info}}`` from the modelDescription.xml of each FMU of ``system``, or of the
+    FMU that ``replacements`` puts in a component's place (as ``--fmu COMPONENT=FILE``).
 
     Reads the files only; no FMU is loaded (this runs in the sweep's client process).
     """
@@ -173,9 +176,25 @@ def settable_variables(system: str | Path) -> dict[str, dict[str, VariableInfo]]
     from master.system_structure import load_system_structure, ssp_type_name
 
     structure = load_system_structure(system)
+    replacements = replacements or {}
+    unknown = sorted(set(replacements) - {component.name for component in structure.components})
+    if unknown:
+        raise MasterError(
+            f"--fmu {', '.join(unknown)}: no such component (the system has "
+            f"{', '.join(component.name for component in structure.components)})",
+            file=str(system),
+        )
     variables: dict[str, dict[str, VariableInfo]] = {}
     for component in structure.components:
-        if component.fmu_path is not None:
+        if component.name in replacements:
+            label = str(replacements[component.name])
+            try:
+                data = Path(label).read_bytes()
+            except OSError as error:
+                raise MasterError(
+                    f"cannot read the FMU ({error})", file=label, component=component.name
+                ) from error
+        elif component.fmu_path is not None:
             label, data = str(component.fmu_path), component.fmu_path.read_bytes()
         else:
             label, data = f"{structure.file}!{component.fmu_source}", component.fmu_bytes_loader()

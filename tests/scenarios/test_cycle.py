@@ -102,6 +102,39 @@ def evaluate(run: dict[str, np.ndarray], parameters: dict | None = None, expecte
     return {**metrics, **evaluate_run(run.__getitem__, list(run), STEP, metrics, stages, parameters)}
 
 
+def _straight_to_reopening(reason: int | None) -> dict[str, np.ndarray]:
+    """A full cycle whose controller goes from holding to the reopening without the pressure build-up,
+    with ``reason`` as the mode change reason from then on (None: the column is not recorded)."""
+    run = cycle_run("full")
+    run["controller.mode"] = np.where(run["controller.mode"] == 3, 2.0, run["controller.mode"])
+    run["controller.pocv_open"] = (run["controller.mode"] != 2).astype(float)
+    if reason is not None:
+        left = np.flatnonzero(run["time"] >= REOPENING)[0]
+        run["controller.mode_change_reason"] = np.where(
+            np.arange(len(run["time"])) >= left, float(reason), 1.0
+        )
+    return run
+
+
+def test_a_build_up_the_controller_did_not_need_is_reported_as_such():
+    from crane_models.controller.mode_logic import Reason
+
+    summary = evaluate(_straight_to_reopening(Reason.MOVE_REQUESTED_PRESSURE_MATCHED))
+    assert summary["cycle_completed"] is True and summary["missing_stages"] == []
+    assert summary["stages_not_needed"] == ["pressure_build_up"]
+    times = summary["stage_times_s"]
+    assert times["pressure_build_up"] == times["reopening"] == pytest.approx(REOPENING, abs=STEP)
+    assert (
+        "pressure_build_up 15.901 s (not needed: p_PA was within 2 bar of p_A)"
+        in dict(verdict_rows(summary))["stages"]
+    )
+    # any other reason, or no reason recorded: the stage is missing, as before
+    for reason in (Reason.PRESSURE_MATCHED, None):
+        other = evaluate(_straight_to_reopening(reason))
+        assert other["missing_stages"] == ["pressure_build_up"] and other["stages_not_needed"] == []
+        assert other["cycle_completed"] is False
+
+
 def test_a_full_cycle_goes_through_every_stage():
     summary = evaluate(cycle_run("full"))
     assert list(summary["stage_times_s"]) == list(STAGES)
