@@ -103,6 +103,18 @@ def bulk_modulus_cap_pressure(parameters, floor):
 
 
 @njit(cache=True)
+def _compliance_pieces(parameters):
+    """The pieces of eq 4.26's compliance 1 / beta_eff: the pressure floor [Pa], the oil's 1 / beta_oil and
+    the air's epsilon_air / c_ad [1/Pa, Pa/Pa], the cap's 1 / beta_cap [1/Pa] and the absolute pressure
+    where the cap begins [Pa]."""
+    floor = oil_properties.MINIMUM_ABSOLUTE_PRESSURE
+    oil = 1.0 / parameters[OIL_BULK_MODULUS]
+    air = parameters[AIR_VOLUME_FRACTION] / parameters[AIR_ADIABATIC_CONSTANT]
+    cap = 1.0 / parameters[BULK_MODULUS_CAP]
+    return floor, oil, air, cap, bulk_modulus_cap_pressure(parameters, floor)
+
+
+@njit(cache=True)
 def compliance_primitive(absolute_pressure, parameters):
     """Integral of 1 / beta_eff [1] from the pressure floor of eq 4.26 to ``absolute_pressure`` [Pa].
 
@@ -110,11 +122,7 @@ def compliance_primitive(absolute_pressure, parameters):
     its floor and cap, oil_properties.effective_bulk_modulus), integrated piece by piece: constant below the
     floor, 1 / beta_oil + epsilon_air / (c_ad p_a) up to the pressure where the cap begins, constant above.
     """
-    floor = oil_properties.MINIMUM_ABSOLUTE_PRESSURE
-    oil = 1.0 / parameters[OIL_BULK_MODULUS]
-    air = parameters[AIR_VOLUME_FRACTION] / parameters[AIR_ADIABATIC_CONSTANT]
-    cap = 1.0 / parameters[BULK_MODULUS_CAP]
-    kink = bulk_modulus_cap_pressure(parameters, floor)
+    floor, oil, air, cap, kink = _compliance_pieces(parameters)
     if absolute_pressure <= floor:
         return max(oil + air / floor, cap) * (absolute_pressure - floor)
     if absolute_pressure <= kink:
@@ -134,11 +142,7 @@ def _compliance_second_primitive(absolute_pressure, parameters):
     """Integral of :func:`compliance_primitive` [Pa] from the pressure floor of eq 4.26 to
     ``absolute_pressure`` [Pa], piece by piece as the compliance (constant below the floor, oil plus air up
     to the cap, the cap above)."""
-    floor = oil_properties.MINIMUM_ABSOLUTE_PRESSURE
-    oil = 1.0 / parameters[OIL_BULK_MODULUS]
-    air = parameters[AIR_VOLUME_FRACTION] / parameters[AIR_ADIABATIC_CONSTANT]
-    cap = 1.0 / parameters[BULK_MODULUS_CAP]
-    kink = bulk_modulus_cap_pressure(parameters, floor)
+    floor, oil, air, cap, kink = _compliance_pieces(parameters)
     if absolute_pressure <= floor:
         rise = absolute_pressure - floor
         return 0.5 * max(oil + air / floor, cap) * rise * rise

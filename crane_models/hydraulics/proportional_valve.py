@@ -75,19 +75,17 @@ def _meter_edge_A(pressure_drop: float, demand: float, coefficient: float, param
     opening is the one that would pass the demand at that drop: the compensation's gain stays finite, and
     the opening goes to 0 with the demand whatever the pressures."""
     full, full_slope = _full_opening_flow(pressure_drop, coefficient, parameters)
-    if pressure_drop >= MINIMUM_COMPENSATED_DROP:
+    compensated = pressure_drop >= MINIMUM_COMPENSATED_DROP
+    if compensated:
         reference, reference_slope = full, full_slope
     else:
-        reference, reference_slope = (
-            _full_opening_flow(MINIMUM_COMPENSATED_DROP, coefficient, parameters)[0],
-            0.0,
-        )
+        reference = _full_opening_flow(MINIMUM_COMPENSATED_DROP, coefficient, parameters)[0]
+        reference_slope = 0.0
     if reference <= demand:  # fully open
         return full, full_slope, 1.0, 0.0
     opening = demand / reference
-    opening_slope = -demand * reference_slope / (reference * reference)
-    if pressure_drop >= MINIMUM_COMPENSATED_DROP:
-        return demand, 0.0, opening, opening_slope  # d(u Q_full)/d dp = 0 here
+    if compensated:  # d(u Q_full)/d dp = 0 here
+        return demand, 0.0, opening, -demand * reference_slope / (reference * reference)
     return opening * full, opening * full_slope, opening, 0.0
 
 
