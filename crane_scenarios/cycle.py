@@ -264,26 +264,20 @@ def detect_stages(column: Callable[[str], np.ndarray], step_size: float) -> dict
     return found
 
 
-def _left_the_hold(column: Callable[[str], np.ndarray], rows: Mapping[str, int | None]) -> int | None:
-    """The first row after the hold starts in another mode than holding (None: it never left)."""
-    hold = rows.get("hold")
-    if hold is None:
-        return None
-    left = np.flatnonzero(np.rint(column("controller.mode")[hold:]).astype(int) != HOLDING)
-    return hold + int(left[0]) if left.size else None
-
-
-def _build_up_not_needed(column: Callable[[str], np.ndarray], rows: Mapping[str, int | None]) -> bool:
-    """True if the run has no pressure build-up because the controller found the pressures matched when it
-    left the hold (mode change reason 3), and reopened from there."""
+def _build_up_skipped_at(column: Callable[[str], np.ndarray], rows: Mapping[str, int | None]) -> int | None:
+    """The row where the controller left the hold without a pressure build-up because it found the pressures
+    matched (mode change reason 3) and reopened from there; None if the run did not do that."""
     from crane_models.controller.mode_logic import Reason
 
-    if rows.get("pressure_build_up") is not None or rows.get("reopening") is None:
-        return False
-    left = _left_the_hold(column, rows)
-    if left is None:
-        return False
-    return round(float(column(REASON_COLUMN)[left])) == Reason.MOVE_REQUESTED_PRESSURE_MATCHED
+    hold = rows.get("hold")
+    if hold is None or rows.get("pressure_build_up") is not None or rows.get("reopening") is None:
+        return None
+    left = np.flatnonzero(np.rint(column("controller.mode")[hold:]).astype(int) != HOLDING)
+    if not left.size:
+        return None
+    row = hold + int(left[0])
+    matched = round(float(column(REASON_COLUMN)[row])) == Reason.MOVE_REQUESTED_PRESSURE_MATCHED
+    return row if matched else None
 
 
 def tracking_error_covers(stage_rows: Mapping[str, int | None], tracked: bool) -> str | None:
@@ -332,8 +326,9 @@ def evaluate_run(
     time = column("time")
     rows = detect_stages(column, step_size) if len(time) > 1 else dict.fromkeys(STAGES)
     not_needed = []
-    if REASON_COLUMN in labels and _build_up_not_needed(column, rows):
-        rows["pressure_build_up"] = _left_the_hold(column, rows)
+    skipped_at = _build_up_skipped_at(column, rows) if REASON_COLUMN in labels else None
+    if skipped_at is not None:
+        rows["pressure_build_up"] = skipped_at
         not_needed.append("pressure_build_up")
     missing = [stage for stage in expected if rows[stage] is None]
     tracked = tracks_a_trajectory(parameters)

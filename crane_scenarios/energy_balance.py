@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -127,14 +128,7 @@ class EnergyBalance:
     @property
     def residual(self) -> float:
         """[J] E_drawn - E_fed_back - losses - stored changes + E_swept + E_bond."""
-        return (
-            self.drawn
-            - self.fed_back
-            - sum(self.losses.values())
-            - sum(self.stored_changes.values())
-            + self.swept
-            + self.bond
-        )
+        return _residual(self)
 
     @property
     def moved(self) -> float:
@@ -195,14 +189,20 @@ class EnergyTrace:
     @property
     def residual(self) -> np.ndarray:
         """[J] the balance's residual over the run (as :attr:`EnergyBalance.residual`)."""
-        return (
-            self.drawn
-            - self.fed_back
-            - sum(self.losses.values())
-            - sum(self.stored_changes.values())
-            + self.swept
-            + self.bond
-        )
+        return _residual(self)
+
+
+def _residual(terms: EnergyBalance | EnergyTrace) -> Any:
+    """E_drawn - E_fed_back - losses - stored changes + E_swept + E_bond [J], of one balance (floats) or
+    of a trace (arrays, row by row)."""
+    return (
+        terms.drawn
+        - terms.fed_back
+        - sum(terms.losses.values())
+        - sum(terms.stored_changes.values())
+        + terms.swept
+        + terms.bond
+    )
 
 
 def energy_trace(column: Callable[[str], np.ndarray]) -> EnergyTrace | None:
@@ -214,6 +214,16 @@ def energy_trace(column: Callable[[str], np.ndarray]) -> EnergyTrace | None:
         values = np.asarray(column(label), dtype=float)
         return values - values[0]
 
+    def changes(table: dict[str, tuple[str, str]]) -> dict[str, np.ndarray]:
+        found = {}
+        for name, (label, _) in table.items():
+            try:
+                found[name] = change(label)
+            except KeyError:
+                if name not in _OPTIONAL_LOSSES:  # counted only where recorded
+                    raise
+        return found
+
     try:
         if len(column(_HYDRAULIC_BOND)) == 0:
             return None
@@ -221,26 +231,14 @@ def energy_trace(column: Callable[[str], np.ndarray]) -> EnergyTrace | None:
             time=np.asarray(column("time"), dtype=float),
             drawn=change(_INPUTS["drawn"][0]),
             fed_back=change(_INPUTS["fed_back"][0]),
-            losses={
-                name: change(label)
-                for name, (label, _) in _LOSSES.items()
-                if name not in _OPTIONAL_LOSSES or _recorded(column, label)
-            },
-            stored_changes={name: change(label) for name, (label, _) in _STORED.items()},
+            losses=changes(_LOSSES),
+            stored_changes=changes(_STORED),
             swept=change(_SWEPT[0]),
             cylinder_hydraulic=change(_HYDRAULIC_BOND),
             cylinder_mechanical=change(_MECHANICAL_BOND),
         )
     except KeyError:
         return None
-
-
-def _recorded(column: Callable[[str], np.ndarray], label: str) -> bool:
-    try:
-        column(label)
-    except KeyError:
-        return False
-    return True
 
 
 def energy_balance(column: Callable[[str], np.ndarray]) -> EnergyBalance | None:

@@ -22,6 +22,7 @@ import numpy as np
 
 from crane_build import ROOT
 from crane_scenarios.runner import run_scenario
+from master.simulation import SimulationResult
 
 __all__ = [
     "CASES",
@@ -58,10 +59,9 @@ class Case:
     @property
     def supply_pressure(self) -> float:
         """[Pa] the valve-controlled crane's p_S (its default unless the case sets it)."""
-        from crane_models.hydraulics.parameters import VALVE_CONTROL_PARAMETERS
+        from crane_models.hydraulics.parameters import default_parameters
 
-        default = next(spec.default for spec in VALVE_CONTROL_PARAMETERS if spec.name == "supply_pressure")
-        return float(self.parameters.get(SUPPLY_PRESSURE, default))
+        return float(self.parameters.get(SUPPLY_PRESSURE, default_parameters()["supply_pressure"]))
 
 
 _BENCHMARK = "benchmark (2800 rpm)"
@@ -206,8 +206,8 @@ def _label(row: dict[str, Any]) -> str:
     return f"{row['trajectory']}, valve-controlled, p_S = {row['supply_pressure_bar']:.0f} bar"
 
 
-def run_case(case: Case, system: Path, valve_fmu: Path, out: Path) -> tuple[dict[str, Any], Any]:
-    """Run one case; (its summary, its result)."""
+def run_case(case: Case, system: Path, valve_fmu: Path, out: Path) -> SimulationResult:
+    """Run one case; its result (``result.summary`` is its summary.json)."""
     result, _, _ = run_scenario(
         "benchmark",
         out_dir=out / case.name,
@@ -219,7 +219,7 @@ def run_case(case: Case, system: Path, valve_fmu: Path, out: Path) -> tuple[dict
     )
     if result.status != "completed":
         raise RuntimeError(f"{case.name}: the run stopped ({result.status}): {result.error}")
-    return result.summary, result
+    return result
 
 
 def draw(rows: Sequence[dict[str, Any]], tracking: dict[str, Any], path: Path) -> Path:
@@ -314,8 +314,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     rows, tracking, points = [], {}, {}
     for case in CASES:
         print(f"running {case.name} ...", flush=True)
-        summary, result = run_case(case, arguments.system, arguments.valve_fmu, out / "runs")
-        rows.append(comparison_row(case, summary))
+        result = run_case(case, arguments.system, arguments.valve_fmu, out / "runs")
+        rows.append(comparison_row(case, result.summary))
         if case.hydraulics == "valve":
             points[_label(rows[-1])] = operating_point(case, result.column)
         if case in CASES[:2]:  # the benchmark with each hydraulics
