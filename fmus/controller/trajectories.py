@@ -175,18 +175,11 @@ class AccelerationRampProfile:
         return sample_knots(ACCELERATION_RAMPS, self._table, self._table.shape[1], time)
 
     def evaluate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Vectorised :meth:`sample`: angles [rad] and velocities [rad/s] at ``times`` [s]."""
-        knots, knot_angles, knot_velocities, accelerations = self._table
-        times = np.clip(np.asarray(times, dtype=float), knots[0], knots[-1])
-        i = np.clip(np.searchsorted(knots, times, side="right") - 1, 0, len(knots) - 2)
-        h = knots[i + 1] - knots[i]
-        tau = times - knots[i]
-        a0 = accelerations[i]
-        slope = (accelerations[i + 1] - a0) / h
-        v0 = knot_velocities[i]
-        velocity = v0 + a0 * tau + 0.5 * slope * tau * tau
-        angle = knot_angles[i] + v0 * tau + 0.5 * a0 * tau * tau + slope * tau**3 / 6.0
-        return angle, velocity
+        """:meth:`sample` at each of ``times`` [s]: angles [rad] and velocities [rad/s] in the shape of
+        ``times``."""
+        times = np.asarray(times, dtype=np.float64)
+        samples = np.array([self.sample(time) for time in times.ravel()]).reshape((*times.shape, 2))
+        return samples[..., 0], samples[..., 1]
 
 
 def _move_knots(start_time: float, distance: float, cruise_velocity: float, ramp_time: float):
