@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 from crane_scenarios.runner import SCENARIO_FIXED_OPTIONS
@@ -18,14 +19,75 @@ from master.cli import (
     EXIT_DEMANDS_NOT_MET,
     EXIT_OK,
     Handler,
-    add_run_options,
     announce,
     finish,
     finish_sweep,
     print_table,
     summary_rows,
 )
+from master.command_fields import NEGATED_SWITCH, SWITCH, CommandRecord, option
 from master.options import RunOptions
+
+SCENARIO_DEFAULTS = dict.fromkeys(("stop_time", "step_size", "coupling"), "the scenario's")
+"""The words of ``run --help`` for the run options whose defaults are the scenario's."""
+
+
+@dataclass(frozen=True)
+class RunArguments(CommandRecord):
+    """What ``run`` takes besides the run options: the scenario, its system, where its results go."""
+
+    name: str = option(flag=None, help="the scenario (see `python -m master list`)")
+    system: str | None = option(
+        None, flag="--system", metavar="FILE", help="another crane system file", default_text="the scenario's"
+    )
+    out: str | None = option(
+        None,
+        flag="--out",
+        metavar="DIR",
+        help="folder for results.csv and summary.json",
+        default_text="./out/NAME",
+    )
+    require_demands: bool = option(
+        False,
+        flag="--require-demands",
+        form=SWITCH,
+        help=f"exit with {EXIT_DEMANDS_NOT_MET} if the run completed but its hold cycle did not, or it "
+        "missed a hard demand (mean error <= 1 mm, max <= 10 mm, drop at reopening < 1 mm)",
+    )
+
+
+@dataclass(frozen=True)
+class SweepArguments(CommandRecord):
+    """What ``sweep`` takes: the sweep file, where its table and runs go, the Dask workers, the system."""
+
+    sweep_file: str = option(
+        flag=None, help="a sweep file (TOML), or the name of an example in scenarios/sweeps/"
+    )
+    out: str = option(
+        flag="--out",
+        metavar="DIR",
+        help="folder for sweep.csv, sweep.png and runs/<id>/ (rerun: skips complete runs)",
+    )
+    scheduler: str | None = option(
+        None,
+        flag="--scheduler",
+        metavar="tcp://HOST:8786",
+        help="use this Dask scheduler's workers",
+        default_text="a local cluster",
+    )
+    workers: int | None = option(
+        None,
+        flag="--workers",
+        metavar="N",
+        help="size of the local cluster: single-threaded worker processes",
+        default_text="one per core",
+    )
+    system: str | None = option(
+        None, flag="--system", metavar="FILE", help="another crane system file", default_text="the scenario's"
+    )
+    progress: bool | None = option(
+        None, flag="--no-progress", form=NEGATED_SWITCH, help="never show a progress bar"
+    )
 
 
 def add_list(commands: argparse._SubParsersAction) -> Handler:
@@ -37,16 +99,8 @@ def add_list(commands: argparse._SubParsersAction) -> Handler:
 def add_run(commands: argparse._SubParsersAction) -> Handler:
     """``run NAME``: a crane scenario by name, and its figures of merit."""
     run = commands.add_parser("run", help="run a crane scenario by name and print its figures of merit")
-    run.add_argument("name", help="the scenario (see `python -m master list`)")
-    run.add_argument("--system", default=None, help="another crane system file (default: the scenario's)")
-    run.add_argument(
-        "--require-demands",
-        action="store_true",
-        help=f"exit with {EXIT_DEMANDS_NOT_MET} if the run completed but its hold cycle did not, or it "
-        "missed a hard demand (mean error <= 1 mm, max <= 10 mm, drop at reopening < 1 mm)",
-    )
-    scenario_defaults = dict.fromkeys(("stop_time", "step_size", "coupling"), "the scenario's")
-    add_run_options(run, scenario_defaults, leave_out=SCENARIO_FIXED_OPTIONS)
+    RunArguments.add_to(run)
+    RunOptions.add_to(run, SCENARIO_DEFAULTS, leave_out=SCENARIO_FIXED_OPTIONS)
     return run_scenario_command
 
 
@@ -55,25 +109,7 @@ def add_sweep(commands: argparse._SubParsersAction) -> Handler:
     sweep = commands.add_parser(
         "sweep", help="run a parameter sweep of a crane scenario on Dask, one row per run (docs/sweep.md)"
     )
-    sweep.add_argument(
-        "sweep_file", help="a sweep file (TOML), or the name of an example in scenarios/sweeps/"
-    )
-    sweep.add_argument(
-        "--out",
-        required=True,
-        help="folder for sweep.csv, sweep.png and runs/<id>/ (rerun: skips complete runs)",
-    )
-    sweep.add_argument(
-        "--scheduler", default=None, metavar="tcp://HOST:8786", help="use this Dask scheduler's workers"
-    )
-    sweep.add_argument(
-        "--workers",
-        type=int,
-        default=None,
-        help="size of the local cluster: single-threaded worker processes (default: one per core)",
-    )
-    sweep.add_argument("--system", default=None, help="another crane system file (default: the scenario's)")
-    sweep.add_argument("--no-progress", action="store_true", help="never show a progress bar")
+    SweepArguments.add_to(sweep)
     return run_sweep_command
 
 
@@ -101,11 +137,12 @@ def run_scenario_command(arguments: argparse.Namespace) -> int:
         verdict_warnings,
     )
 
+    own = RunArguments.from_arguments(arguments)
     result, metrics, scenario = run_scenario(
-        arguments.name,
-        out_dir=Path(arguments.out or Path("out") / arguments.name),
+        own.name,
+        out_dir=Path(own.out or Path("out") / own.name),
         on_start=announce,
-        system=arguments.system,
+        system=own.system,
         **RunOptions.given(arguments),  # over the scenario's own options
     )
     print(f"{scenario.name}: {scenario.description}")
@@ -118,7 +155,7 @@ def run_scenario_command(arguments: argparse.Namespace) -> int:
     sys.stdout.flush()
     code = finish(result)
     unmet = unmet_requirements(summary)
-    if code == EXIT_OK and arguments.require_demands and unmet:
+    if code == EXIT_OK and own.require_demands and unmet:
         print(f"error: --require-demands: {'; '.join(unmet)}", file=sys.stderr)
         return EXIT_DEMANDS_NOT_MET
     return code
@@ -129,13 +166,14 @@ def run_sweep_command(arguments: argparse.Namespace) -> int:
     from crane_scenarios.sweep import run_sweep_file
 
     signal.signal(signal.SIGINT, signal.default_int_handler)  # also when started with SIGINT ignored
+    own = SweepArguments.from_arguments(arguments)
     report, sweep = run_sweep_file(
-        arguments.sweep_file,
-        Path(arguments.out),
-        scheduler=arguments.scheduler,
-        workers=arguments.workers,
-        system=arguments.system,
-        progress=False if arguments.no_progress else None,
+        own.sweep_file,
+        Path(own.out),
+        scheduler=own.scheduler,
+        workers=own.workers,
+        system=own.system,
+        progress=own.progress,
         announce=announce,
     )
     return finish_sweep(sweep.file.name, report)

@@ -35,12 +35,15 @@ import os
 import signal
 import sys
 import traceback
-from collections.abc import Callable, Collection, Mapping
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Protocol
 
+from master.command_fields import CommandRecord, option
 from master.errors import MasterError
-from master.options import REPEATABLE, SWITCHES, RunOptions, parse_pairs
+from master.options import RunOptions
+from master.serve_options import ServeOptions
 
 if TYPE_CHECKING:
     from importlib.metadata import EntryPoint
@@ -64,40 +67,38 @@ class AddCommand(Protocol):
     """What an entry point of :data:`COMMAND_GROUP` loads (a function, usually).
 
     It adds one subcommand, named as its entry point, with ``commands.add_parser(NAME, ...)`` and its
-    options, and returns the :data:`Handler` of that command. The options ``simulate`` has are
-    :func:`add_run_options`; :func:`parse_pairs`, :func:`announce`, :func:`print_table`, :func:`summary_rows`
-    and :func:`finish` (:func:`finish_sweep` after :func:`master.sweep.run_sweep`) are there for handlers
-    that run simulations and print as ``simulate`` does.
+    options, and returns the :data:`Handler` of that command. A command declares its arguments as the
+    fields of a :class:`~master.command_fields.CommandRecord` and adds them with its ``add_to``; the run
+    options ``simulate`` has are :class:`~master.options.RunOptions`' (``RunOptions.add_to``);
+    :func:`announce`, :func:`print_table`, :func:`summary_rows` and :func:`finish`
+    (:func:`finish_sweep` after :func:`master.sweep.run_sweep`) are there for handlers that run
+    simulations and print as ``simulate`` does.
     """
 
     def __call__(self, commands: argparse._SubParsersAction) -> Handler: ...
 
 
-def add_run_options(
-    command: argparse.ArgumentParser,
-    default_texts: Mapping[str, str] | None = None,
-    leave_out: Collection[str] = (),
-) -> None:
-    """The options of :class:`RunOptions` as flags of ``command``, each built from its field's metadata
-    (:meth:`RunOptions.flags`: flag, type, unit, choices, help, default), but those named in ``leave_out``
-    (field names); and ``--out``. ``default_texts`` gives, by field name, the words for a default the
-    command takes from elsewhere (``{"stop_time": "the scenario's"}``)."""
-    for option in RunOptions.flags(default_texts):
-        if option.name in leave_out:
-            continue
-        help_text = option.help + ("" if option.default is None else f" (default: {option.default})")
-        keywords: dict = {"dest": option.destination, "help": help_text.replace("%", "%%")}
-        if option.form in SWITCHES:
-            keywords["action"] = "store_true"
-        else:
-            keywords.update(default=None, metavar=option.metavar, choices=option.choices)
-            if option.form in REPEATABLE:
-                keywords["action"] = "append"
-            else:
-                keywords["type"] = option.value_type
-        command.add_argument(option.flag, **keywords)
-    command.add_argument(
-        "--out", default=None, help="folder for results.csv and summary.json (default: ./out/...)"
+@dataclass(frozen=True)
+class SimulateArguments(CommandRecord):
+    """What ``simulate`` takes besides the run options: the system, and where its results go."""
+
+    system: str = option(
+        flag=None, help="the system: an .ssp archive, or an .ssd file with its FMUs beside it"
+    )
+    out: str | None = option(
+        None,
+        flag="--out",
+        metavar="DIR",
+        help="folder for results.csv and summary.json",
+        default_text="./out",
+    )
+    resume: str | None = option(
+        None,
+        flag="--resume",
+        metavar="DIR",
+        help="continue the stopped or killed run in DIR from its last checkpoint, appending to its "
+        "results (options not given are the run's own)",
+        default_text="a new run",
     )
 
 
@@ -147,17 +148,8 @@ def build_parser_and_handlers(
 def add_simulate(commands: argparse._SubParsersAction) -> None:
     """``simulate SYSTEM [options]``: the master's own command, every option of :class:`RunOptions`."""
     simulate = commands.add_parser("simulate", help="run a system given as an .ssp or .ssd file")
-    simulate.add_argument(
-        "system", help="the system: an .ssp archive, or an .ssd file with its FMUs beside it"
-    )
-    add_run_options(simulate)
-    simulate.add_argument(
-        "--resume",
-        default=None,
-        metavar="DIR",
-        help="continue the stopped or killed run in DIR from its last checkpoint, appending to its "
-        "results (options not given are the run's own)",
-    )
+    SimulateArguments.add_to(simulate)
+    RunOptions.add_to(simulate)
 
 
 def add_serve(commands: argparse._SubParsersAction) -> None:
@@ -167,72 +159,32 @@ def add_serve(commands: argparse._SubParsersAction) -> None:
         help="run an FMI 2.0 or 3.0 co-simulation FMU as a DCP slave over UDP/IPv4, for one master after "
         "another, until SIGINT or SIGTERM",
     )
-    serve.add_argument("fmu", help="the co-simulation FMU to serve")
-    serve.add_argument(
-        "--dcp",
-        default="127.0.0.1:0",
-        metavar="HOST:PORT",
-        help="the address to take control and inputs on (default 127.0.0.1:0, a port the system picks; "
-        "0.0.0.0 for every interface)",
-    )
-    serve.add_argument(
-        "--description", required=True, metavar="OUT.xml", help="where to write the DCP slave description"
-    )
-    serve.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="VARIABLE=VALUE",
-        help="another default for a parameter or input of the FMU (a master's values still come after)",
-    )
-    serve.add_argument(
-        "--time-resolution",
-        default=None,
-        metavar="NUM/DEN",
-        help="the slave's fixed time resolution [s] (default: the FMU's default step size, else 1/1000)",
-    )
-    serve.add_argument(
-        "--master-timeout",
-        type=float,
-        default=60.0,
-        metavar="S",
-        help="a registered master silent this long is taken as gone (default 60 s; in SRT, 1 s without "
-        "inputs while running)",
-    )
+    ServeOptions.add_to(serve)
 
 
 def run_serve(arguments: argparse.Namespace) -> int:
-    from master.dcp.server import SlaveServer, parse_resolution
+    """``serve``: write the slave description, then serve the FMU until SIGINT or SIGTERM."""
+    from master.dcp.server import SlaveServer
 
-    host, separator, port_text = arguments.dcp.rpartition(":")
-    try:
-        port = int(port_text)
-        if not separator or not host or not 0 <= port <= 65535:
-            raise ValueError
-    except ValueError:
-        raise MasterError(f"--dcp {arguments.dcp!r}: expected HOST:PORT, a port from 0 to 65535") from None
-    resolution = None
-    if arguments.time_resolution is not None:
-        try:
-            resolution = parse_resolution(arguments.time_resolution)
-        except (ValueError, ZeroDivisionError) as error:
-            raise MasterError(f"--time-resolution: {error}") from None
-    if not Path(arguments.fmu).is_file():
-        raise MasterError("the FMU to serve does not exist", file=arguments.fmu)
+    options = ServeOptions.from_arguments(arguments)
+    host, port = options.address()
+    resolution = options.resolution()
+    if not Path(options.fmu).is_file():
+        raise MasterError("the FMU to serve does not exist", file=options.fmu)
     server = SlaveServer(
-        Path(arguments.fmu),
+        Path(options.fmu),
         host,
         port,
-        defaults=parse_pairs(arguments.set, "--set"),
+        defaults=dict(options.defaults),
         resolution=resolution,
-        master_timeout_s=arguments.master_timeout,
+        master_timeout_s=options.master_timeout,
     )
     try:
-        server.write_description(Path(arguments.description))
+        server.write_description(Path(options.description))
         announce(
-            f"serving {arguments.fmu} as the DCP slave {server.model_name!r} on {server.host}:{server.port} "
+            f"serving {options.fmu} as the DCP slave {server.model_name!r} on {server.host}:{server.port} "
             f"(time resolution {server.resolution[0]}/{server.resolution[1]} s); slave description: "
-            f"{arguments.description}; Ctrl-C ends it"
+            f"{options.description}; Ctrl-C ends it"
         )
         server.serve_forever()
     except KeyboardInterrupt:
@@ -261,19 +213,20 @@ def run_simulate(arguments: argparse.Namespace) -> int:
     from master.checkpoint import read_checkpoint
     from master.simulation import simulate
 
-    out = Path(arguments.out or "out")
+    own = SimulateArguments.from_arguments(arguments)
+    out = Path(own.out or "out")
     defaults = RunOptions()
-    if arguments.resume is not None:
-        if arguments.out is not None and Path(arguments.out) != Path(arguments.resume):
-            raise MasterError(f"--out {arguments.out} and --resume {arguments.resume} name two folders")
-        out = Path(arguments.resume)
+    if own.resume is not None:
+        if own.out is not None and Path(own.out) != Path(own.resume):
+            raise MasterError(f"--out {own.out} and --resume {own.resume} name two folders")
+        out = Path(own.resume)
         # the options not given are the run's own; simulate refuses any given that differ from them
         defaults = RunOptions.from_checkpoint(read_checkpoint(out).options)
     result = simulate(
-        arguments.system,
+        own.system,
         RunOptions.from_arguments(arguments, defaults),
         out_dir=out,
-        resume=arguments.resume is not None,
+        resume=own.resume is not None,
         on_start=announce,
     )
     print_table(summary_rows(result.summary, result.files))
