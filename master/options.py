@@ -27,6 +27,7 @@ from typing import Any
 
 from master.algorithm import COUPLINGS
 from master.errors import MasterError
+from master.system import DCP_ROUTES
 
 RESULT_FORMATS = ("csv", "parquet")  # parquet: results.parquet beside results.csv
 Value = bool | int | float | str
@@ -146,6 +147,13 @@ class RunOptions:
         metavar="COMPONENT=SLAVE.xml",
         help="replace a component by the DCP slave its slave description file describes, stepped in NRT "
         "(with --realtime: SRT) over UDP/IPv4 (repeatable; docs/dcp.md)",
+    )
+    dcp_route: str = _option(
+        DCP_ROUTES[0],
+        flag="--dcp-route",
+        choices=DCP_ROUTES,
+        help="slave: the connections between two DCP slaves go straight from one to the other, as DCP "
+        "intends (the master still records the outputs); master: the master relays them",
     )
     parameters: Mapping[str, Value] = _option(
         flag="--set",

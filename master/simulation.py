@@ -157,7 +157,8 @@ def simulate(
     ``dcp`` replaces components by DCP slaves, each given by its slave description file (a component whose
     source in the SSD is such a file is one already): stepped in NRT, or in SRT on their own clocks with
     ``realtime``, whose link figures summary.json reports under ``dcp_links`` (:mod:`master.dcp.remote`;
-    ``link_options`` sets its timeouts).
+    ``link_options`` sets its timeouts). ``dcp_route`` ``"slave"`` sends the data between two DCP slaves
+    straight from one to the other (summary.json's ``dcp_routes``), ``"master"`` relays it.
     """
     if options is None:
         options = RunOptions(**option_values)
@@ -297,6 +298,7 @@ class _Run:
             dcp_overrides=plan.dcp_overrides,
             realtime=options.realtime,
             link_options=link_options,
+            dcp_route=options.dcp_route,
         )
         self.stream: ResultStream | None = None
         try:

@@ -326,6 +326,10 @@ class FmuSlave:
         """Nothing: what an FMU logs is quoted in the error it causes."""
         return {}
 
+    def route_to(self, peer: Slave, pairs: list[tuple[str, str]]) -> bool:
+        """False: an FMU in the master's process gives its outputs to the master, which sets them."""
+        return False
+
     def buffer(self, names: list[str], type_name: str) -> ExchangeBuffer:
         value_type = {"Real": ctypes.c_double, "Integer": ctypes.c_int32, "Boolean": self.boolean_type}[
             type_name

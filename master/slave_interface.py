@@ -13,7 +13,8 @@ The calls follow FMI's co-simulation order: ``instantiate``, start values (``set
 Slaves that keep their own clock (a DCP slave in soft real-time) say so with ``runs_on_own_clock``; a paced
 run starts their clocks (``start_clock``) before its own and waits for their first outputs
 (``await_first_outputs``). ``summary_entries`` gives what a slave adds to summary.json under its
-component's name (a DCP link's figures, the log entries a slave sent).
+component's name (a DCP link's figures, the log entries a slave sent). Two slaves that can exchange data
+without the master (two DCP slaves) are wired so with ``route_to``.
 """
 
 from __future__ import annotations
@@ -85,6 +86,12 @@ class Slave(Protocol):
 
     def summary_entries(self) -> dict[str, Any]:
         """What summary.json holds of this slave, by summary key (each key's value is by component)."""
+        ...
+
+    def route_to(self, peer: Slave, pairs: list[tuple[str, str]]) -> bool:
+        """Send the outputs of ``pairs`` (this slave's output, ``peer``'s input) straight to ``peer`` during
+        the run, the master still reading them and setting the peer's inputs in initialisation (before
+        :meth:`enter_initialization_mode`); False where the two cannot (the master relays them)."""
         ...
 
     def serialized_state(self) -> bytes: ...

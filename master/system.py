@@ -7,6 +7,11 @@ nothing feeds is allowed (it keeps its start value) and reported as a warning.
 
 The exchange plan groups the connections by (source component, target component, type), so that one
 exchange is one numpy gather-scatter per group between the preallocated buffers of :mod:`master.slave`.
+
+Connections between two slaves that can exchange data without the master (two DCP slaves) are routed slave
+to slave (``dcp_route="slave"``, :data:`DCP_ROUTES`): each pair's connections without a linear transformation
+go straight from one to the other in the run (:meth:`master.slave_interface.Slave.route_to`); the master
+still reads the source's outputs, records them and sets the target's inputs in initialisation.
 """
 
 from __future__ import annotations
@@ -27,6 +32,10 @@ from master.observer import Column
 from master.slave import FMI_TYPES, ExchangeBuffer, FmuCallError, VariableInfo, load_slave, set_start_value
 from master.slave_interface import Slave
 from master.system_structure import ComponentDescription, Connection, SystemStructure, parse_value
+
+# how data between two slaves that can exchange it directly travels: straight from one to the other, or
+# relayed by the master
+DCP_ROUTES = ("slave", "master")
 
 
 @dataclass
@@ -121,6 +130,7 @@ class System:
         dcp_overrides: dict[str, Path] | None = None,
         realtime: bool = False,
         link_options: LinkOptions | None = None,
+        dcp_route: str = DCP_ROUTES[0],
     ) -> None:
         self.structure = structure
         self.file = str(structure.file)
@@ -128,6 +138,10 @@ class System:
         self.members: dict[str, Member] = {}
         self.realtime = realtime
         self.link_options = link_options
+        if dcp_route not in DCP_ROUTES:
+            raise MasterError(
+                f"unknown DCP route {dcp_route!r}; choose one of {', '.join(DCP_ROUTES)}", file=self.file
+            )
         fmu_overrides = dict(fmu_overrides or {})
         dcp_overrides = dict(dcp_overrides or {})
         for name in [*fmu_overrides, *dcp_overrides]:
@@ -147,6 +161,8 @@ class System:
                 member.slave.instantiate()
             self._apply_start_values(start_values or {})
             self.columns = self._plan(record)
+            if dcp_route == "slave":
+                self._route_slave_to_slave()
         except BaseException:
             self.free()
             raise
@@ -276,6 +292,19 @@ class System:
             member.real_outputs = member.outputs.get("Real")
         self._plan_transfers(checked, fetch, feed)
         return columns
+
+    def _route_slave_to_slave(self) -> None:
+        """Offer each pair of components the connections between them that carry values unchanged (no
+        linear transformation), in the SSD's order, to go straight from one to the other."""
+        pairs: dict[tuple[str, str], list[tuple[str, str]]] = {}
+        for connection in self.structure.connections:
+            start, end = connection.start_component, connection.end_component
+            if start != end and (connection.factor, connection.offset) == (1.0, 0.0):
+                pairs.setdefault((start, end), []).append(
+                    (connection.start_variable, connection.end_variable)
+                )
+        for (start, end), connections in pairs.items():
+            self.members[start].slave.route_to(self.members[end].slave, connections)
 
     def _check_connection(self, connection: Connection) -> tuple[VariableInfo, VariableInfo]:
         """The source output and target input of ``connection``, if their causalities and types fit."""

@@ -15,13 +15,15 @@ enter initialisation    CFG_time_res (:meth:`DcpSlave.use_step_size` picked it a
                         (:mod:`master.dcp.log`), CFG_scope, CFG_output and CFG_steps (one data id for the
                         slave's outputs), CFG_input (one data id for its inputs),
                         CFG_target_network_information (outputs to the master's socket),
-                        CFG_source_network_information (inputs at the slave's port); STC_prepare ->
+                        CFG_source_network_information (inputs at the slave's port); for a peer DCP
+                        slave (:meth:`DcpSlave.route_to`) the data ids slave to slave; STC_prepare ->
                         PREPARED; STC_configure -> CONFIGURED
 outputs while           DAT_input_output of the inputs; STC_initialize -> INITIALIZED; STC_send_outputs:
 initialising            the slave sends its outputs and is CONFIGURED again
 exit initialisation     the inputs; STC_run -> SYNCHRONIZED (and the outputs after initialisation, where the
                         slave description announces them); in NRT STC_run again -> RUNNING
-step (NRT)              the inputs; STC_do_step -> COMPUTED; STC_send_outputs -> the outputs; RUNNING
+step (NRT)              the inputs; STC_do_step -> COMPUTED; when the outputs are read, STC_send_outputs
+                        -> the outputs; RUNNING
 step (SRT)              the inputs; the newest outputs that arrived (the slave steps on its own clock,
                         started by STC_run at a whole second of the wall clock, :meth:`start_clock`)
 terminate               STC_stop -> STOPPED
@@ -48,7 +50,7 @@ import sys
 import threading
 import time
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from master.dcp.description import DcpVariable, SlaveDescription, read_slave_description
 from master.dcp.heartbeat import HEARTBEATS_PER_INTERVAL, Heartbeat
@@ -64,6 +66,7 @@ from master.dcp.protocol import (
     MAJOR_VERSION,
     MINOR_VERSION,
     STATE_CHANGES,
+    WIDENING_SOURCES,
     DataType,
     ErrorCode,
     LogMode,
@@ -83,6 +86,9 @@ from master.dcp.protocol import (
 from master.errors import MasterError
 from master.slave import ExchangeBuffer, FmuCallError, VariableInfo, find_variable
 from master.system_structure import parse_value
+
+if TYPE_CHECKING:
+    from master.slave_interface import Slave
 
 _C_TYPES = {"Real": ctypes.c_double, "Integer": ctypes.c_int32, "Boolean": ctypes.c_int}
 # Linux's SO_TIMESTAMPNS (SOL_SOCKET; the kernel stamps each datagram's arrival in CLOCK_REALTIME), which
@@ -116,6 +122,47 @@ _ERROR_STATES = (State.ERROR_HANDLING, State.ERROR_RESOLVED)
 WIDER_THAN_INT32 = (DataType.int64, DataType.uint32, DataType.uint64)
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
 MAX_LOG_ENTRIES = 1000  # the newest log entries of a slave kept for summary.json
+MAX_SLAVE_ID = 255  # DCP ids are uint8 (0 is the master's)
+# the data ids of a system (uint16): 1..510 each slave's own outputs and inputs (load_dcp_slave), then
+# each slave's inputs that a peer feeds in the run, given by the master in initialisation, then one for
+# each pair of slaves wired slave to slave
+_FIRST_INITIAL_INPUTS_ID = 2 * MAX_SLAVE_ID
+_FIRST_ROUTE_ID = _FIRST_INITIAL_INPUTS_ID + MAX_SLAVE_ID + 1
+MAX_DATA_ID = 65535
+
+
+def _initial_inputs_data_id(slave_id: int) -> int:
+    """The data id of a slave's peer-fed inputs, which the master sends in initialisation only."""
+    return _FIRST_INITIAL_INPUTS_ID + slave_id
+
+
+def _route_data_id(source_id: int, target_id: int) -> int | None:
+    """The data id of the outputs slave ``source_id`` sends straight to slave ``target_id``; None where the
+    pair's id would not fit DCP's uint16 (slave ids 255 and beyond 254)."""
+    data_id = _FIRST_ROUTE_ID + (source_id - 1) * MAX_SLAVE_ID + (target_id - 1)
+    return data_id if data_id <= MAX_DATA_ID else None
+
+
+@dataclass(frozen=True)
+class PeerRoute:
+    """Outputs of one DCP slave sent straight to inputs of another (one data id, position by position)."""
+
+    data_id: int
+    outputs: list[str]  # the sender's, in position order
+    inputs: list[str]  # the receiver's, at the same positions
+    sender: str  # the components' names
+    receiver: str
+    source_types: list[DataType]  # the outputs' DCP types, as they travel
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "to": self.receiver,
+            "data_id": self.data_id,
+            "connections": [
+                f"{self.sender}.{output} -> {self.receiver}.{input_name}"
+                for output, input_name in zip(self.outputs, self.inputs, strict=True)
+            ],
+        }
 
 
 @dataclass(frozen=True)
@@ -160,7 +207,7 @@ def load_dcp_slave(
     at ``index`` of its system: its DCP id is ``index + 1`` (1..255), its outputs' and inputs' data ids
     ``2 index + 1`` and ``2 index + 2``, unique in the system."""
     description = read_slave_description(data, label)
-    if index >= 255:
+    if index >= MAX_SLAVE_ID:
         raise MasterError(
             "a system of DCP slaves has at most 255 components", file=label, component=component
         )
@@ -259,6 +306,16 @@ class DcpSlave:
         self._output_struct: struct.Struct | None = None
         self._wide_outputs: list[int] = []  # the positions of outputs whose values may not fit an int32
         self._input_sequence = 0
+        # slave to slave (route_to): the outputs this slave sends to peers, the inputs peers send it, and
+        # those inputs in the order the master sends them in initialisation (their own data id)
+        self._routes_out: list[tuple[PeerRoute, tuple[str, int]]] = []  # and the peer's data address
+        self._routes_in: list[PeerRoute] = []
+        self._initial_inputs: list[str] = []
+        self._initial_struct: struct.Struct | None = None
+        self._initial_sequence = 0
+        self.data_pdus_sent: collections.Counter[int] = collections.Counter()  # by data id
+        self.data_pdus_received: collections.Counter[int] = collections.Counter()
+        self._outputs_due = False  # NRT: the slave computed a step whose outputs the master has not asked for
         self._fresh_outputs = False
         self._newest_output_at = 0.0
         self._kernel_timestamps = False
@@ -325,6 +382,39 @@ class DcpSlave:
         buffer.skips_unchanged = False
         self._buffers.append(buffer)
         return buffer
+
+    def route_to(self, peer: Slave, pairs: list[tuple[str, str]]) -> bool:
+        """Send the outputs of ``pairs`` (this slave's output, the peer's input) straight to ``peer``, another
+        DCP slave, in the run: one data id of their own, targeted at the peer's data port, which the peer
+        holds for its next step (scope Run_NonRealTime); the master still receives the outputs on its own
+        data id and sends the peer those inputs in initialisation. False (the master relays them) where the
+        peer is no DCP slave or takes none of the outputs' DCP types as they are."""
+        if not isinstance(peer, DcpSlave) or peer is self or self.op_mode is not peer.op_mode:
+            return False
+        data_id = _route_data_id(self.slave_id, peer.slave_id)
+        outputs, inputs = [output for output, _ in pairs], [input_name for _, input_name in pairs]
+        source_types = [self.description.variables[name].data_type for name in outputs]
+        if data_id is None or not peer.takes_types(inputs, source_types):
+            return False
+        route = PeerRoute(data_id, outputs, inputs, self.component, peer.component, source_types)
+        self._routes_out.append((route, peer.take_route(route)))
+        return True
+
+    def takes_types(self, inputs: list[str], source_types: list[DataType]) -> bool:
+        """Whether each of ``inputs`` takes values of the DCP type at its position in ``source_types``."""
+        return all(
+            source in WIDENING_SOURCES[self.description.variables[name].data_type]
+            for name, source in zip(inputs, source_types, strict=True)
+        )
+
+    def take_route(self, route: PeerRoute) -> tuple[str, int]:
+        """Take the inputs of ``route`` from its sender from the run on (the master sends them in
+        initialisation); the address (host, port) the sender sends them to."""
+        self._routes_in.append(route)
+        for name in route.inputs:
+            if name not in self._initial_inputs:
+                self._initial_inputs.append(name)
+        return (self._data_host, self.description.input_port())
 
     # ---------------------------------------------------------------------------------------------------
     # the link
@@ -402,6 +492,7 @@ class DcpSlave:
         if len(pdu.tail) != self._output_struct.size:
             self.link.invalid += 1
             return
+        self.data_pdus_received[pdu.data_id] += 1
         if not self.link.outputs.accept(pdu.seq):
             return
         values = self._output_struct.unpack(pdu.tail)
@@ -620,24 +711,35 @@ class DcpSlave:
     def get_values(self, buffer: ExchangeBuffer) -> None:
         if self._phase == "initialising" and self._round_due:
             self._initialisation_round()
+        elif self._outputs_due:
+            self._step_outputs()
         values = self._values
         target = buffer.values
         for index, name in enumerate(buffer.names):
             target[index] = values[name]
 
     def _send_inputs(self) -> None:
-        if self._input_struct is None:
-            return
-        values = [self._values[name] for name in self._inputs]
+        """The inputs the master relays; in initialisation also those a peer sends in the run."""
+        if self._input_struct is not None:
+            self._input_sequence = self._send_data(
+                self.input_data_id, self._input_struct, self._inputs, self._input_sequence
+            )
+        if self._initial_struct is not None and self._phase != "stepping":
+            self._initial_sequence = self._send_data(
+                _initial_inputs_data_id(self.slave_id),
+                self._initial_struct,
+                self._initial_inputs,
+                self._initial_sequence,
+            )
+
+    def _send_data(self, data_id: int, layout: struct.Struct, names: list[str], sequence: int) -> int:
+        """One DAT_input_output of ``names``' values to the slave's input port; the next sequence number."""
+        values = [self._values[name] for name in names]
         try:
-            payload = self._input_struct.pack(*values)
+            payload = layout.pack(*values)
         except (struct.error, OverflowError) as error:
-            raise self._fail(
-                f"an input does not fit its DCP type: {self._misfit(self._inputs, values)}"
-            ) from error
-        datagram = encode(
-            PduType.DAT_input_output, payload, seq=self._input_sequence, data_id=self.input_data_id
-        )
+            raise self._fail(f"an input does not fit its DCP type: {self._misfit(names, values)}") from error
+        datagram = encode(PduType.DAT_input_output, payload, seq=sequence, data_id=data_id)
         if self._input_address == self.address:
             self._send(datagram)
         else:
@@ -647,7 +749,8 @@ class DcpSlave:
                 raise self._fail(
                     f"cannot send its inputs to port {self._input_address[1]} ({error})"
                 ) from error
-        self._input_sequence = (self._input_sequence + 1) % 65536
+        self.data_pdus_sent[data_id] += 1
+        return (sequence + 1) % 65536
 
     def _misfit(self, names: list[str], values: list[Any]) -> str:
         """``name = value (type)`` of the first of ``values`` that its variable's DCP type cannot hold."""
@@ -682,71 +785,104 @@ class DcpSlave:
                     self._inputs.append(name)
                 elif causality == "output" and name not in self._outputs:
                     self._outputs.append(name)
+        self._inputs = [name for name in self._inputs if name not in self._initial_inputs]  # peer-fed
         timeout = self.options.setup_timeout_s
         numerator, denominator = self._time_resolution
         self._request(PduType.CFG_time_res, timeout, numerator=numerator, denominator=denominator)
         self._configure_logging(timeout)
         local_host, local_port = self._socket.getsockname()
+        for route, address in self._routes_out:  # the peers' first: a peer has its data before the master
+            self._configure_output_id(route.data_id, route.outputs, Scope.Run_NonRealTime, address, timeout)
         if self._outputs:
             types = [self.description.variables[n].data_type for n in self._outputs]
             self._output_struct = payload_struct(types)
             self._wide_outputs = [i for i, t in enumerate(types) if t in WIDER_THAN_INT32]
-            self._request(
-                PduType.CFG_scope,
+            self._configure_output_id(
+                self.output_data_id,
+                self._outputs,
+                Scope.Initialization_Run_NonRealTime,
+                (local_host, local_port),
                 timeout,
-                data_id=self.output_data_id,
-                scope=Scope.Initialization_Run_NonRealTime,
             )
-            for position, name in enumerate(self._outputs):
-                self._request(
-                    PduType.CFG_output,
-                    timeout,
-                    data_id=self.output_data_id,
-                    pos=position,
-                    source_vr=self.variables[name].value_reference,
-                )
-            self._request(PduType.CFG_steps, timeout, steps=self._output_steps, data_id=self.output_data_id)
-            self._request(
-                PduType.CFG_target_network_information,
-                timeout,
-                data_id=self.output_data_id,
-                transport_protocol=TransportProtocol.UDP_IPv4,
-                port=local_port,
-                ip=ip_field(local_host),
-            )
+        input_port = self.description.input_port()
+        self._input_address = (self._data_host, input_port)
         if self._inputs:
-            types = [self.description.variables[n].data_type for n in self._inputs]
-            self._input_struct = payload_struct(types)
-            self._request(
-                PduType.CFG_scope,
-                timeout,
-                data_id=self.input_data_id,
-                scope=Scope.Initialization_Run_NonRealTime,
+            self._input_struct = self._configure_input_id(
+                self.input_data_id, self._inputs, None, Scope.Initialization_Run_NonRealTime, timeout
             )
-            for position, name in enumerate(self._inputs):
-                variable = self.description.variables[name]
-                self._request(
-                    PduType.CFG_input,
-                    timeout,
-                    data_id=self.input_data_id,
-                    pos=position,
-                    target_vr=variable.value_reference,
-                    source_data_type=int(variable.data_type),
-                )
-            input_port = self.description.input_port()
-            self._request(
-                PduType.CFG_source_network_information,
-                timeout,
-                data_id=self.input_data_id,
-                transport_protocol=TransportProtocol.UDP_IPv4,
-                port=input_port,
-                ip=ip_field(self._data_host),
+        for route in self._routes_in:
+            self._configure_input_id(
+                route.data_id, route.inputs, route.source_types, Scope.Run_NonRealTime, timeout
             )
-            self._input_address = (self._data_host, input_port)
+        if self._initial_inputs:
+            self._initial_struct = self._configure_input_id(
+                _initial_inputs_data_id(self.slave_id),
+                self._initial_inputs,
+                None,
+                Scope.Initialization,
+                timeout,
+            )
         self._transition(PduType.STC_prepare, State.PREPARED, timeout)
         self._transition(PduType.STC_configure, State.CONFIGURED, timeout)
         self._phase = "initialising"
         self._round_due = True
+
+    def _configure_output_id(
+        self, data_id: int, names: list[str], scope: Scope, target: tuple[str, int], timeout: float
+    ) -> None:
+        """CFG_scope, CFG_output for each of ``names``, CFG_steps and CFG_target_network_information of an
+        output data id sent to ``target`` (host, port)."""
+        self._request(PduType.CFG_scope, timeout, data_id=data_id, scope=scope)
+        for position, name in enumerate(names):
+            self._request(
+                PduType.CFG_output,
+                timeout,
+                data_id=data_id,
+                pos=position,
+                source_vr=self.variables[name].value_reference,
+            )
+        self._request(PduType.CFG_steps, timeout, steps=self._output_steps, data_id=data_id)
+        self._request(
+            PduType.CFG_target_network_information,
+            timeout,
+            data_id=data_id,
+            transport_protocol=TransportProtocol.UDP_IPv4,
+            port=target[1],
+            ip=ip_field(target[0]),
+        )
+
+    def _configure_input_id(
+        self,
+        data_id: int,
+        names: list[str],
+        source_types: list[DataType] | None,
+        scope: Scope,
+        timeout: float,
+    ) -> struct.Struct:
+        """CFG_scope, CFG_input for each of ``names`` (its values in ``source_types``, else in the input's
+        own type) and CFG_source_network_information (the slave's input port) of an input data id; the
+        struct of its payload."""
+        types = source_types or [self.description.variables[n].data_type for n in names]
+        self._request(PduType.CFG_scope, timeout, data_id=data_id, scope=scope)
+        for position, (name, source_type) in enumerate(zip(names, types, strict=True)):
+            self._request(
+                PduType.CFG_input,
+                timeout,
+                data_id=data_id,
+                pos=position,
+                target_vr=self.description.variables[name].value_reference,
+                source_data_type=int(source_type),
+            )
+        host, port = self._input_address
+        self._request(
+            PduType.CFG_source_network_information,
+            timeout,
+            data_id=data_id,
+            transport_protocol=TransportProtocol.UDP_IPv4,
+            port=port,
+            ip=ip_field(host),
+        )
+        return payload_struct(types)
 
     def _configure_logging(self, timeout: float) -> None:
         """CFG_logging for each log category of a slave that can notify: its entries of
@@ -867,14 +1003,11 @@ class DcpSlave:
 
     def do_step(self, time_s: float, step_size: float) -> int:
         if self.op_mode is OpMode.NRT:
-            timeout = (
-                self.options.setup_timeout_s if self._steps_done == 0 else self.options.response_timeout_s
-            )
+            if self._outputs_due:  # the outputs of the step before, which nothing read
+                self._step_outputs()
             self._send_inputs()
-            self._fresh_outputs = False
-            self._transition(PduType.STC_do_step, State.COMPUTED, timeout, steps=self._steps)
-            self._transition(PduType.STC_send_outputs, State.RUNNING, timeout)
-            self._await_outputs(timeout, "STC_send_outputs in COMPUTED")
+            self._transition(PduType.STC_do_step, State.COMPUTED, self._step_timeout(), steps=self._steps)
+            self._outputs_due = True
         else:
             self._send_inputs()
             self._poll()
@@ -896,6 +1029,20 @@ class DcpSlave:
         self._steps_done += 1
         return 0
 
+    def _step_timeout(self) -> float:
+        """How long the master waits for the answers of an NRT step: a setup's time for the first."""
+        return self.options.setup_timeout_s if self._steps_done == 0 else self.options.response_timeout_s
+
+    def _step_outputs(self) -> None:
+        """NRT: STC_send_outputs (COMPUTED -> RUNNING) and the outputs of the step computed. Asked for when
+        the outputs are read, not at the step: in a Jacobi step every slave computes before any sends
+        its outputs, so that a peer that takes them straight from this slave steps with the step before's."""
+        timeout = self.options.setup_timeout_s if self._steps_done <= 1 else self.options.response_timeout_s
+        self._outputs_due = False
+        self._fresh_outputs = False
+        self._transition(PduType.STC_send_outputs, State.RUNNING, timeout)
+        self._await_outputs(timeout, "STC_send_outputs in COMPUTED")
+
     def _poll(self) -> None:
         """Take in whatever arrived, without waiting."""
         while True:
@@ -913,7 +1060,8 @@ class DcpSlave:
 
     def summary_entries(self) -> dict[str, Any]:
         """``dcp_links``: the SRT link's figures (none in NRT); ``dcp_log``: the log entries the slave sent
-        (none if it sent none)."""
+        (none if it sent none); ``dcp_routes``: its outputs sent straight to peers (:meth:`route_to`);
+        ``dcp_data_pdus``: the DAT_input_output PDUs the master sent it and received from it, by data id."""
         entries: dict[str, Any] = {}
         if self.op_mode is OpMode.SRT:
             report = self.link.report()
@@ -923,6 +1071,12 @@ class DcpSlave:
             entries["dcp_log"] = [entry.as_dict() for entry in self.log_entries]
         if self.notes:
             entries["dcp_notes"] = list(self.notes)
+        if self._routes_out:
+            entries["dcp_routes"] = [route.as_dict() for route, _ in self._routes_out]
+        entries["dcp_data_pdus"] = {
+            "sent": {str(data_id): count for data_id, count in sorted(self.data_pdus_sent.items())},
+            "received": {str(data_id): count for data_id, count in sorted(self.data_pdus_received.items())},
+        }
         return entries
 
     def serialized_state(self) -> bytes:

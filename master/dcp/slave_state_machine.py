@@ -11,7 +11,10 @@ straight to this one's inputs.
 
 The FMU follows the slave's states: CONFIGURING instantiates it, applies the ``--set`` defaults and then the
 master's CFG_parameter values, and enters initialisation mode (start time 0, no stop time); inputs are set
-as their DAT_input_output PDUs arrive; SENDING_I sends the outputs of initialisation mode; SYNCHRONIZING
+as their DAT_input_output PDUs arrive, but in NRT those of an input data id of scope Run_NonRealTime (a peer
+slave's outputs, as our master wires them) are held for the next step: each step after the first waits, up
+to :data:`NRT_INPUT_TIMEOUT_S`, for the new data of each such id and sets the newest before it computes
+(ERROR_HANDLING where none comes); SENDING_I sends the outputs of initialisation mode; SYNCHRONIZING
 leaves initialisation mode and sends the outputs once more (announced in the slave description, see
 :mod:`master.dcp.description`); COMPUTING (NRT) takes one doStep of ``steps`` ticks; in SRT's RUNNING the FMU
 steps on the slave's own clock (:mod:`master.dcp.srt_clock`), one doStep every ``steps`` ticks from the
@@ -93,6 +96,8 @@ ENDED_STATES = frozenset({State.STOPPING, State.STOPPED, State.ERROR_HANDLING, S
 HEARTBEAT_INTERVAL = (2, 1)
 ERROR_STATES = frozenset({State.ERROR_HANDLING, State.ERROR_RESOLVED})
 RUN_SCOPES = (Scope.Initialization_Run_NonRealTime, Scope.Run_NonRealTime)
+# [s] the longest an NRT step waits for the new data of an input data id of scope Run_NonRealTime
+NRT_INPUT_TIMEOUT_S = 2.0
 INITIALIZATION_SCOPES = (Scope.Initialization_Run_NonRealTime, Scope.Initialization)
 
 
@@ -186,6 +191,11 @@ class SlaveStateMachine:
         self._data_sequence: dict[int, int] = {}
         self._input_sequences: dict[int, int] = {}
         self._parameter_sequences: dict[int, int] = {}
+        # NRT: the newest payload of each input data id of scope Run_NonRealTime, set when a step starts;
+        # the ids of those that came since the last step; when the step asked for began to wait for them
+        self._held_inputs: dict[int, bytes] = {}
+        self._fresh_inputs: set[int] = set()
+        self._step_waiting_since: float | None = None
 
     def _clear_configuration(self) -> None:
         self.configuration = Configuration()
@@ -221,7 +231,11 @@ class SlaveStateMachine:
         self._free_fmu()
 
     def wait_time(self, longest: float) -> float:
-        """How long [s] to wait for the next datagram: ``longest``, or less if an SRT tick is due sooner."""
+        """How long [s] to wait for the next datagram: ``longest``, or less if an SRT tick is due sooner or
+        an NRT step's wait for its inputs ends sooner."""
+        if self._step_waiting_since is not None:
+            remaining = self._step_waiting_since + NRT_INPUT_TIMEOUT_S - time.monotonic()
+            longest = min(longest, max(remaining, 0.0))
         return self.clock.wait_time(longest)
 
     def tick_if_due(self) -> None:
@@ -232,6 +246,16 @@ class SlaveStateMachine:
         if self.state is State.ALIVE:
             return
         now = time.monotonic()
+        if self._step_waiting_since is not None and now - self._step_waiting_since > NRT_INPUT_TIMEOUT_S:
+            missing = ", ".join(str(data_id) for data_id in self._missing_step_inputs())
+            self.log(
+                f"serve: NRT step {self.step_index} waited {NRT_INPUT_TIMEOUT_S:g} s for the new data of its "
+                f"input data id(s) {missing} (scope Run_NonRealTime: one DAT_input_output a step) and none "
+                "came: ERROR_HANDLING"
+            )
+            self._step_waiting_since = None
+            self._to_error(ErrorCode.PROTOCOL_ERROR_GENERIC)
+            return
         numerator, denominator = HEARTBEAT_INTERVAL
         if (
             self.last_heartbeat is not None
@@ -581,9 +605,41 @@ class SlaveStateMachine:
             self.step_size = self._seconds(self.steps)
         self.state_before_step = self.state
         self._enter(State.COMPUTING)
+        if self._missing_step_inputs():
+            self._step_waiting_since = time.monotonic()  # stepped when the data comes (_data)
+        else:
+            self._compute()
+        return None
+
+    def _held_input_ids(self) -> list[int]:
+        """NRT: the input data ids whose data is held until a step starts (scope Run_NonRealTime)."""
+        if self.op_mode is not OpMode.NRT:
+            return []
+        scopes = self.configuration.scopes
+        return [
+            data_id for data_id in self.configuration.inputs if scopes.get(data_id) == Scope.Run_NonRealTime
+        ]
+
+    def _missing_step_inputs(self) -> list[int]:
+        """The held input data ids of which no new data came since the last step (none for the first step,
+        which takes what came: a sender's outputs after initialisation may not be sent at all)."""
+        if self.step_index == 0:
+            return []
+        return [data_id for data_id in self._held_input_ids() if data_id not in self._fresh_inputs]
+
+    def _compute(self) -> None:
+        """COMPUTING: the held inputs set, one step, COMPUTED."""
+        self._step_waiting_since = None
+        try:
+            for data_id in self._fresh_inputs:
+                self.fmu.set_inputs(data_id, self._held_inputs[data_id])
+        except FmuCallError as error:
+            self._fail("setting the inputs", error)
+            return
+        finally:
+            self._fresh_inputs.clear()
         if self._step():
             self._enter(State.COMPUTED)
-        return None
 
     def _step(self) -> bool:
         """One doStep of ``steps`` ticks from the time of the steps taken (k h, as the master counts it)."""
@@ -616,6 +672,7 @@ class SlaveStateMachine:
 
     def _on_STC_stop(self, pdu: Pdu, sender: tuple[str, int]) -> ErrorCode | None:
         self._ack(pdu, sender)
+        self._step_waiting_since = None
         self._enter(State.STOPPING)
         self.clock.stop()
         self.scheduling.give_back()
@@ -790,6 +847,12 @@ class SlaveStateMachine:
         self._input_sequences[pdu.data_id] = pdu.seq
         if self.configuration.scopes.get(pdu.data_id) in RUN_SCOPES:
             self.last_input = time.monotonic()
+        if pdu.data_id in self._held_input_ids():  # NRT: for the next step, which may wait for it
+            self._held_inputs[pdu.data_id] = pdu.tail
+            self._fresh_inputs.add(pdu.data_id)
+            if self._step_waiting_since is not None and not self._missing_step_inputs():
+                self._compute()
+            return
         try:
             self.fmu.set_inputs(pdu.data_id, pdu.tail)
         except FmuCallError as error:

@@ -112,9 +112,12 @@ class RawMaster:
             ip=ip_field(target[0]),
         )
 
-    def configure_input(self, data_id: int, names: list[str], port: int, source_type: int = 9) -> None:
-        """Input data id ``data_id`` of the variables ``names`` (float64 unless told), taken on ``port``."""
-        self.accepted(PduType.CFG_scope, data_id=data_id, scope=0)
+    def configure_input(
+        self, data_id: int, names: list[str], port: int, source_type: int = 9, scope: int = 0
+    ) -> None:
+        """Input data id ``data_id`` of the variables ``names`` (float64 unless told), taken on ``port``, of
+        scope ``scope`` (Initialization_Run_NonRealTime unless told)."""
+        self.accepted(PduType.CFG_scope, data_id=data_id, scope=scope)
         for position, name in enumerate(names):
             self.accepted(
                 PduType.CFG_input,
