@@ -28,11 +28,13 @@ def start_hrt_run(served, resolution: tuple[int, int]) -> RawMaster:
 
 
 def test_hrt_with_a_step_it_keeps_runs_on(serve, example_fmus):
-    served = serve(example_fmus["plant"], "--time-resolution", "1/5", name="plant")
-    master = start_hrt_run(served, (1, 5))  # 200 ms a step
+    # 500 ms a step: a step of the plant takes well under 1 ms, so only a stall of the machine of half a
+    # second could make it miss (a 200 ms step missed once while the machine ran at load 8)
+    served = serve(example_fmus["plant"], "--time-resolution", "1/2", name="plant")
+    master = start_hrt_run(served, (1, 2))
     try:
         running_since = len(master.outputs)
-        time.sleep(0.75)
+        time.sleep(1.6)
         answer = master.request(PduType.INF_state)
         assert State(answer.state) is State.RUNNING
         assert len(master.outputs) - running_since >= 2
