@@ -432,6 +432,8 @@ RESULT_COLUMNS = (
     "controller.cylinder_position_reference",
     "controller.pocv_open",
     "controller.mode",
+    "controller.estimated_flow_gain_raising",
+    "controller.estimated_flow_gain_lowering",
 )
 
 
@@ -504,6 +506,8 @@ def simulate_monolithic(
         values["controller.cylinder_position_reference"][k] = commands.cylinder_position_reference
         values["controller.pocv_open"][k] = float(commands.pocv_open)
         values["controller.mode"][k] = commands.mode
+        values["controller.estimated_flow_gain_raising"][k] = commands.estimated_flow_gain_raising
+        values["controller.estimated_flow_gain_lowering"][k] = commands.estimated_flow_gain_lowering
 
     commands = None
     for k in range(samples):

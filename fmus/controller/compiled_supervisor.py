@@ -5,7 +5,8 @@ Each concept is its module's compiled function, called here in the order of a sa
 it): the trajectory (``trajectories.sample_knots``), the mode logic (``mode_logic.mode_update``), the leakage
 estimate (``leakage_estimation``), the reference pressure (``reference_pressure``), the position and
 pressure controllers (``position_controllers.position_control``, ``pressure_controllers.pressure_control``),
-the HPPF (``discretisation.first_order_step``) and the feed-forwards (``feedforward``). The kernel works on
+the HPPF (``discretisation.first_order_step``), the feed-forwards (``feedforward``) and, after the speed
+reference, the flow gain estimate (``flow_gain_estimation``). The kernel works on
 
 * ``state``, the float64 vector of everything that changes from sample to sample (:data:`STATE_COUNT`
   values, the FMU state);
@@ -34,6 +35,13 @@ from .feedforward import (
     flow_feedforward_start,
     pressure_feedforward,
     velocity_feedforward,
+)
+from .flow_gain_estimation import (
+    FlowGainEstimator,
+    gain_of_direction,
+    lagged_rate,
+    learned_flow_gain,
+    measured_flow_gain,
 )
 from .leakage_estimation import (
     REST_ANGULAR_VELOCITY,
@@ -64,6 +72,7 @@ from .position_controllers import POSITION_CONTROLLER_DESIGNS, PositionControlle
 from .pressure_controllers import PRESSURE_CONTROLLER_DESIGNS, PressureController, pressure_control
 from .pressure_feedback import PASSIVE_FEEDBACK_GAIN, HighPassPressureFeedback, passive_pressure_feedback
 from .reference_pressure import compressibility_speed, rigid_boom_chamber_pressure
+from .rig_constants import DISPLACEMENT_PER_RADIAN, PISTON_AREA, VOLUMETRIC_EFFICIENCY
 from .trajectories import ACCELERATION_RAMPS, open_loop_speed, sample_knots
 from .variants import PressureControllerVariant, ReopeningFeedforwardVariant, TrajectoryVariant
 
@@ -127,6 +136,8 @@ class Commands:
     leakage_feedforward: float = 0.0  # m_hat leakage speed in PRESSURE and REOPENING
     estimated_leakage_multiplier: float = 1.0  # m_hat
     controller_warning: int = 0  # bits of mode_logic.Fallback
+    estimated_flow_gain_raising: float = 1.0  # g_raise (flow_gain_estimation.py)
+    estimated_flow_gain_lowering: float = 1.0  # g_lower
 
 
 _OPEN_LOOP, _POSITION, _HOLDING, _PRESSURE, _REOPENING, _AFTER_HOLD, _SAFE = (float(int(m)) for m in Mode)
@@ -141,7 +152,10 @@ _S_FFF_TARGET = _S_LOGIC + LOGIC_STATE_COUNT
 _S_FFF_PILOT, _S_FFF_TIME = _S_FFF_TARGET + 1, _S_FFF_TARGET + 2
 _S_VALVES_WERE_OPEN, _S_FFF_STARTED, _S_START_ANGLE, _S_MULTIPLIER = 13, 14, 15, 16
 _S_PREVIOUS_ANGLE, _S_ANGULAR_VELOCITY, _S_REST_SAMPLES, _S_HAS_MOVED = 17, 18, 19, 20
-STATE_COUNT = 21
+_S_LAGGED_MOTOR_SPEED, _S_PREVIOUS_PRESSURE, _S_PRESSURE_RATE = 21, 22, 23  # flow_gain_estimation's lag
+_S_GAIN_RAISING, _S_GAIN_LOWERING = 24, 25  # g_raise, g_lower
+_S_PREVIOUS_PUMP_PRESSURE, _S_PUMP_PRESSURE_RATE = 26, 27  # p_PA and its lagged rate
+STATE_COUNT = 28
 assert _S_FFF_TIME + 1 == _S_VALVES_WERE_OPEN
 
 # parameters
@@ -189,7 +203,10 @@ assert _S_FFF_TIME + 1 == _S_VALVES_WERE_OPEN
     _P_HOLD_WINDOW_END,
     _P_SWITCHING,  # mode_logic.switching_parameters(), SWITCHING_PARAMETER_COUNT values
 ) = (*range(37), 37, 43, 46, 47, 48)
-_P_COUNT = _P_SWITCHING + SWITCHING_PARAMETER_COUNT
+# FlowGainEstimator's factor, largest change per sample and bounds
+_P_GAIN_FACTOR = _P_SWITCHING + SWITCHING_PARAMETER_COUNT
+_P_GAIN_CHANGE, _P_GAIN_LOW, _P_GAIN_HIGH = _P_GAIN_FACTOR + 1, _P_GAIN_FACTOR + 2, _P_GAIN_FACTOR + 3
+_P_COUNT = _P_GAIN_HIGH + 1
 
 # flags
 (
@@ -210,8 +227,9 @@ _P_COUNT = _P_SWITCHING + SWITCHING_PARAMETER_COUNT
     _F_TRAJECTORY_KIND,  # 0 none, else the kind of trajectories.sample_knots
     _F_KNOTS,
     _F_STARTED,  # 1: the first sample's start (in Python) is done, or the state is past it
+    _F_FLOW_GAIN_ESTIMATION,
     _F_COUNT,
-) = range(18)
+) = range(19)
 
 _NO_TRAJECTORY = 0
 _FLOW, _PRESSURE_FF = int(ReopeningFeedforwardVariant.FLOW), int(ReopeningFeedforwardVariant.PRESSURE)
@@ -240,8 +258,10 @@ COMMAND_COUNT = len(COMMAND_FIELDS)
     _C_LEAKAGE,
     _C_MULTIPLIER,
     _C_WARNING,
-) = range(20)
-assert COMMAND_COUNT == 20
+    _C_GAIN_RAISING,
+    _C_GAIN_LOWERING,
+) = range(22)
+assert COMMAND_COUNT == 22
 
 # io: the measurements, the commands, the mode changes (run_samples)
 MEASUREMENT_COUNT = len(Measurements._fields)
@@ -283,13 +303,14 @@ def _chamber_pressure(parameters, angle, velocity, acceleration, lever_arm, rod_
 
 @njit(cache=True)
 def _position_control(
-    state, parameters, flags, commands, m, angle_error, velocity_reference, with_vff, hppf_input
+    state, parameters, flags, commands, m, angle_error, velocity_reference, with_vff, hppf_input, flow_gain
 ):
-    """The position modes' speed: VFF (eq 7.2), HPPF (eq 7.6, 7.11), passive feedback (appendix H), C(e)."""
+    """The position modes' speed: VFF (eq 7.2), HPPF (eq 7.6, 7.11), passive feedback (appendix H), C(e);
+    ``flow_gain`` the pump's estimated flow gain for the VFF's direction (1: the model's)."""
     if with_vff and flags[_F_VELOCITY_FEEDFORWARD]:
         multiplier = state[_S_MULTIPLIER] if flags[_F_LEAKAGE_ESTIMATION] else 1.0
         commands[_C_VFF] = velocity_feedforward(
-            velocity_reference, m[3], m[2], m[4], flags[_F_LEAKAGE_COMPENSATION] != 0, multiplier
+            velocity_reference, m[3], m[2], m[4], flags[_F_LEAKAGE_COMPENSATION] != 0, multiplier, flow_gain
         )
     if flags[_F_PRESSURE_FEEDBACK]:
         damping, state[_S_HPPF] = first_order_step(
@@ -322,6 +343,56 @@ def _position_control(
         state[_S_POSITION],
         angle_error,
         others,
+    )
+
+
+@njit(cache=True)
+def _learn_flow_gain(state, parameters, flags, m, angle, angular_velocity, identifiable):
+    """The flow gain's lagged measurements after this sample, and g_raise or g_lower learnt from them if
+    ``identifiable`` (position modes, POCVs open now and before, speed reference within its limit)."""
+    factor = parameters[_P_VELOCITY_FACTOR]  # the lag of the differentiated angle, for every signal
+    sample_time = parameters[_P_SAMPLE_TIME]
+    p_a = m[1]
+    state[_S_LAGGED_MOTOR_SPEED] += factor * (m[5] - state[_S_LAGGED_MOTOR_SPEED])
+    state[_S_PRESSURE_RATE] = lagged_rate(
+        factor, sample_time, state[_S_PREVIOUS_PRESSURE], state[_S_PRESSURE_RATE], p_a
+    )
+    state[_S_PREVIOUS_PRESSURE] = p_a
+    state[_S_PUMP_PRESSURE_RATE] = lagged_rate(
+        factor, sample_time, state[_S_PREVIOUS_PUMP_PRESSURE], state[_S_PUMP_PRESSURE_RATE], m[3]
+    )
+    state[_S_PREVIOUS_PUMP_PRESSURE] = m[3]
+    if not identifiable:
+        return
+    ab = parameters[_P_AB]
+    ac = parameters[_P_AC]
+    offset = parameters[_P_OFFSET]
+    position = _cylinder_length(angle, ab, ac, offset) - parameters[_P_CYLINDER_MIN]
+    air = parameters[_P_DEAD_VOLUME + 2]  # the assumed air fraction
+    # the chamber's volume V_A(x) at p_A, the pump line's V_PA at p_PA (the POCV's drop between them grows
+    # with the flow)
+    compression_speed = compressibility_speed(
+        parameters[_P_DEAD_VOLUME], 0.0, air, position, p_a, state[_S_PRESSURE_RATE]
+    ) + compressibility_speed(
+        0.0, parameters[_P_DEAD_VOLUME + 1], air, 0.0, m[3], state[_S_PUMP_PRESSURE_RATE]
+    )
+    multiplier = state[_S_MULTIPLIER] if flags[_F_LEAKAGE_ESTIMATION] else 1.0
+    leakage_speed = multiplier * nominal_leakage_speed(m[3], m[2], m[4])
+    motor_speed = state[_S_LAGGED_MOTOR_SPEED]
+    measured = measured_flow_gain(
+        _length_rate_per_angle(angle, ab, ac, offset) * angular_velocity,  # x_dot (eq 4.41)
+        compression_speed,
+        motor_speed,
+        leakage_speed,
+    )
+    index = _S_GAIN_RAISING if motor_speed - leakage_speed > 0.0 else _S_GAIN_LOWERING
+    state[index] = learned_flow_gain(
+        parameters[_P_GAIN_FACTOR],
+        parameters[_P_GAIN_CHANGE],
+        parameters[_P_GAIN_LOW],
+        parameters[_P_GAIN_HIGH],
+        state[index],
+        measured,
     )
 
 
@@ -461,7 +532,18 @@ def _sample(state, parameters, flags, trajectory, m, commands):
                 pressure_reference,
                 rate,
             )
-    if valves_open and state[_S_VALVES_WERE_OPEN] == 0.0:
+    # The feed-forwards' flows become motor speeds with the estimated flow gain of their direction.
+    flow_gain = 1.0
+    if flags[_F_FLOW_GAIN_ESTIMATION]:
+        piston_speed = (
+            cylinder_velocity_reference * PISTON_AREA / (DISPLACEMENT_PER_RADIAN * VOLUMETRIC_EFFICIENCY)
+        )
+        flow_gain = gain_of_direction(
+            piston_speed + commands[_C_COMPRESSIBILITY], state[_S_GAIN_RAISING], state[_S_GAIN_LOWERING]
+        )
+        commands[_C_COMPRESSIBILITY] = commands[_C_COMPRESSIBILITY] / flow_gain
+    valves_were_open = state[_S_VALVES_WERE_OPEN] != 0.0
+    if valves_open and not valves_were_open:
         # The HPPF restarts without a kick; the pressures settle after a reopening as after a move.
         state[_S_HPPF] = first_order_rest_state(parameters[_P_HPPF_A], parameters[_P_HPPF_B], hppf_input)
         state[_S_REST_SAMPLES] = 0.0
@@ -470,7 +552,16 @@ def _sample(state, parameters, flags, trajectory, m, commands):
     # The speed reference of the mode (Table 11.1).
     if mode == _POSITION or mode == _AFTER_HOLD:
         _position_control(
-            state, parameters, flags, commands, m, angle_error, cylinder_velocity_reference, True, hppf_input
+            state,
+            parameters,
+            flags,
+            commands,
+            m,
+            angle_error,
+            cylinder_velocity_reference,
+            True,
+            hppf_input,
+            flow_gain,
         )
     elif mode == _PRESSURE:
         commands[_C_PRESSURE_REFERENCE] = p_a  # Table 11.1: the reference is p_A
@@ -519,6 +610,8 @@ def _sample(state, parameters, flags, trajectory, m, commands):
                     sample_time,
                 )
                 state[_S_FFF_TIME] += sample_time
+                if flags[_F_FLOW_GAIN_ESTIMATION]:  # the pilot flow leaves chamber A: the pump raises
+                    commands[_C_FFF] = commands[_C_FFF] / state[_S_GAIN_RAISING]
             elif feedforward == _PRESSURE_FF:
                 commands[_C_PFF] = pressure_feedforward(
                     closing, p_a, parameters[_P_PFF_GAIN], flags[_F_PFF_SQUARE_ROOT] != 0
@@ -526,7 +619,7 @@ def _sample(state, parameters, flags, trajectory, m, commands):
             if flags[_F_LEAKAGE_ESTIMATION]:  # no VFF in interval 4, but the pump still leaks
                 commands[_C_LEAKAGE] = state[_S_MULTIPLIER] * nominal_leakage_speed(p_pa, p_b, p_acc)
             # Table 11.1, interval 4: position control and HPPF on, VFF off.
-            _position_control(state, parameters, flags, commands, m, angle_error, 0.0, False, hppf_input)
+            _position_control(state, parameters, flags, commands, m, angle_error, 0.0, False, hppf_input, 1.0)
     elif mode == _OPEN_LOOP:
         commands[_C_OPEN_LOOP] = open_loop_speed(
             time, parameters[_P_OPEN_LOOP_SPEED], parameters[_P_OPEN_LOOP_SEGMENT]
@@ -547,12 +640,19 @@ def _sample(state, parameters, flags, trajectory, m, commands):
     )
     limit = parameters[_P_SPEED_LIMIT]
     commands[_C_MOTOR_SPEED] = limit if total > limit else (-limit if total < -limit else total)
+    if flags[_F_FLOW_GAIN_ESTIMATION]:
+        moving_freely = (mode == _POSITION or mode == _AFTER_HOLD) and valves_open and valves_were_open
+        _learn_flow_gain(
+            state, parameters, flags, m, angle, angular_velocity, moving_freely and -limit <= total <= limit
+        )
     commands[_C_POCV_OPEN] = 1.0 if valves_open else 0.0
     commands[_C_MODE] = mode
     commands[_C_REASON] = state[_S_LOGIC + _LOGIC_REASON]
     commands[_C_CLOSING_PRESSURE] = state[_S_CLOSING]
     commands[_C_MULTIPLIER] = state[_S_MULTIPLIER]
     commands[_C_WARNING] = state[_S_LOGIC + _LOGIC_WARNINGS]
+    commands[_C_GAIN_RAISING] = state[_S_GAIN_RAISING]
+    commands[_C_GAIN_LOWERING] = state[_S_GAIN_LOWERING]
     state[_S_SAMPLE] += 1.0
     return mode
 
@@ -691,7 +791,21 @@ def kernel_parameters(settings: ControllerSettings, sample_time: float, geometry
     values[_P_OPEN_LOOP_SEGMENT] = settings.open_loop_segment_duration
     values[_P_INERTIA : _P_INERTIA + 6] = settings.rigid_boom.friction_and_inertia()
     values[_P_DEAD_VOLUME : _P_DEAD_VOLUME + 3] = settings.rigid_boom.volumes()
-    values[_P_SWITCHING:] = switching_parameters(switching_settings(settings))
+    values[_P_SWITCHING : _P_SWITCHING + SWITCHING_PARAMETER_COUNT] = switching_parameters(
+        switching_settings(settings)
+    )
+    flow_gain = FlowGainEstimator(
+        sample_time,
+        settings.flow_gain_time_constant,
+        settings.flow_gain_rate_limit,
+        (settings.flow_gain_min, settings.flow_gain_max),
+    )
+    values[_P_GAIN_FACTOR : _P_GAIN_HIGH + 1] = (
+        flow_gain.factor,
+        flow_gain.largest_change,
+        flow_gain.lowest,
+        flow_gain.highest,
+    )
     return values
 
 
@@ -713,6 +827,7 @@ def kernel_flags(settings: ControllerSettings, uses_reference_pressure: bool) ->
     values[_F_HOLD_FROM_TRAJECTORY] = settings.hold_request_from_trajectory
     values[_F_REOPENING_FEEDFORWARD] = settings.reopening_feedforward
     values[_F_PFF_SQUARE_ROOT] = settings.pressure_feedforward_square_root
+    values[_F_FLOW_GAIN_ESTIMATION] = settings.flow_gain_estimation
     return values
 
 
@@ -737,5 +852,8 @@ def initial_state(settings: ControllerSettings, start_angle: float) -> np.ndarra
     state[_S_START_ANGLE] = start_angle
     state[_S_MULTIPLIER] = 1.0
     state[_S_PREVIOUS_ANGLE] = math.nan
+    state[_S_PREVIOUS_PRESSURE] = math.nan
+    state[_S_PREVIOUS_PUMP_PRESSURE] = math.nan
+    state[_S_GAIN_RAISING] = 1.0
+    state[_S_GAIN_LOWERING] = 1.0
     return state
-

@@ -79,13 +79,15 @@ def velocity_feedforward(
     accumulator_pressure: float,
     leakage_compensation: bool = True,
     leakage_multiplier: float = 1.0,
+    flow_gain: float = 1.0,
 ) -> float:
     """omega_VFF [rad/s] (eq 7.2) for x_dot_ref [m/s] and the pump-side pressures p_PA, p_PB, p_acc [Pa].
 
     ``leakage_multiplier`` scales the nominal leakage coefficients (1: the thesis; an online estimate, see
-    ``leakage_estimation.py``).
+    ``leakage_estimation.py``); ``flow_gain`` divides the piston's flow (1: the thesis' K_V eta_p; an online
+    estimate, ``flow_gain_estimation.py``: the leakage estimate already reads the leak in motor speed).
     """
-    flow = cylinder_velocity_reference * PISTON_AREA
+    flow = cylinder_velocity_reference * PISTON_AREA / flow_gain
     if leakage_compensation:
         flow += leakage_multiplier * EXTERNAL_LEAKAGE_COEFFICIENT * (pump_pressure_a - accumulator_pressure)
         flow += leakage_multiplier * INTERNAL_LEAKAGE_COEFFICIENT * (pump_pressure_a - pump_pressure_b)

@@ -19,10 +19,12 @@ from .mode_logic import FALLBACK_OF_REASON, FALLBACK_TEXTS, SENSOR_NAMES, Mode
 from .rig_constants import SAMPLE_TIME
 from .supervisor import ControllerError, ControllerSettings, Measurements, Supervisor
 
-# the outputs, in the order of their declarations, are the supervisor's command vector (the fields
-# of supervisor.Commands)
+# the outputs, in the order of their declarations, are the first fields of the supervisor's command vector
+# (supervisor.Commands); the flow gain estimates after them are no outputs (their columns would change every
+# recorded run's results.csv, also with the estimate off)
 assert tuple(output.name for output in OUTPUTS) == tuple(OUTPUT_FIELDS)
-assert tuple(OUTPUT_FIELDS.values()) == COMMAND_FIELDS
+assert tuple(OUTPUT_FIELDS.values()) == COMMAND_FIELDS[: len(OUTPUTS)]
+_OUTPUT_COUNT = len(OUTPUTS)
 _POCV_OPEN, _MODE, _REASON, _WARNING = (
     COMMAND_FIELDS.index(name) for name in ("pocv_open", "mode", "mode_change_reason", "controller_warning")
 )
@@ -42,7 +44,7 @@ class CraneController(CraneFmu):
 
     sample_time = SAMPLE_TIME
     maximum_step_size = 1.0  # [s] 1000 samples; longer steps are refused
-    model_version = "2"  # 2: the state holds the timeouts' clocks and the leakage estimate
+    model_version = "3"  # 3: the state holds the flow gain estimates and their lagged measurements
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -72,7 +74,7 @@ class CraneController(CraneFmu):
             self._report_mode_changes(current_time, changes)
         # The outputs are one list from the command vector (in the order of their declarations), its Boolean
         # and Integer outputs converted.
-        values = supervisor.commands.tolist()
+        values = supervisor.commands[:_OUTPUT_COUNT].tolist()
         values[_POCV_OPEN] = values[_POCV_OPEN] != 0.0
         values[_MODE] = int(values[_MODE])
         values[_REASON] = int(values[_REASON])

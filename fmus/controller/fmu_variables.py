@@ -137,6 +137,13 @@ SWITCH_PARAMETERS = (
         "option beyond the thesis: learn the pump leakage multiplier at rest, for the VFF leakage term, "
         "the pressure build-up and the reopening",
     ),
+    Parameter(
+        "flow_gain_estimation",
+        _DEFAULTS.flow_gain_estimation,
+        "",
+        "option beyond the thesis: learn the pump's flow gain in each direction while the boom moves, "
+        "for the VFF, the compressibility and the flow feed-forward",
+    ),
 )
 """The switches (Boolean) and the user trajectory file (String)."""
 
@@ -148,6 +155,38 @@ REAL_PARAMETERS = (
         "first-order time constant of the leakage estimate",
         0.01,
         100.0,
+    ),
+    Parameter(
+        "flow_gain_time_constant",
+        _DEFAULTS.flow_gain_time_constant,
+        "s",
+        "first-order time constant of the flow gain estimate's adaptation",
+        0.01,
+        100.0,
+    ),
+    Parameter(
+        "flow_gain_rate_limit",
+        _DEFAULTS.flow_gain_rate_limit,
+        "1/s",
+        "largest rate of change of the flow gain estimate (relative gain per second)",
+        1e-3,
+        100.0,
+    ),
+    Parameter(
+        "flow_gain_min",
+        _DEFAULTS.flow_gain_min,
+        "1",
+        "lowest flow gain estimate, relative to the model's K_V eta_p",
+        0.1,
+        1.0,
+    ),
+    Parameter(
+        "flow_gain_max",
+        _DEFAULTS.flow_gain_max,
+        "1",
+        "highest flow gain estimate, relative to the model's K_V eta_p",
+        1.0,
+        10.0,
     ),
     Parameter(
         "hold_entry_timeout",

@@ -23,6 +23,10 @@ leakage-replacing speed is added in PRESSURE (at p_PA = p_A, the pressure to be 
 (where Table 11.1 has no VFF), the terms in brackets above. Without it m_hat stays 1 and the brackets are 0:
 the thesis' controller.
 
+With ``flow_gain_estimation`` (beyond the thesis, ``flow_gain_estimation.py``) the pump's flow gain relative
+to the model's is learnt while the boom moves, one estimate per direction of flow; the VFF's piston term, the
+compressibility feed-forward and the FFF are divided by it. Without it both estimates stay 1.
+
 Every contribution is reported separately for plots (``Commands``). Time is counted in samples from the
 start, so reruns are bit-identical.
 
@@ -72,6 +76,7 @@ from .feedforward import (
     PILOT_VOLUME,
     PRESSURE_FEEDFORWARD_GAIN,
 )
+from .flow_gain_estimation import FLOW_GAIN_BOUNDS, FLOW_GAIN_RATE_LIMIT, FLOW_GAIN_TIME_CONSTANT
 from .leakage_estimation import LEAKAGE_TIME_CONSTANT
 from .mode_logic import SwitchingSettings
 from .position_controllers import POSITION_CONTROLLER_DESIGNS
@@ -172,6 +177,11 @@ class ControllerSettings:
     compressibility_feedforward: bool = False  # (V_A + V_PA)/beta dp_A,ref/dt / K_V
     leakage_estimation: bool = False  # learn the pump leakage multiplier at rest (leakage_estimation.py)
     leakage_estimate_time_constant: float = LEAKAGE_TIME_CONSTANT
+    flow_gain_estimation: bool = False  # learn the pump's flow gain while moving (flow_gain_estimation.py)
+    flow_gain_time_constant: float = FLOW_GAIN_TIME_CONSTANT
+    flow_gain_rate_limit: float = FLOW_GAIN_RATE_LIMIT  # [1/s]
+    flow_gain_min: float = FLOW_GAIN_BOUNDS[0]
+    flow_gain_max: float = FLOW_GAIN_BOUNDS[1]
     rigid_boom: RigidBoomModel = field(default_factory=RigidBoomModel)
 
     def problems(self) -> list[str]:
@@ -193,10 +203,22 @@ class ControllerSettings:
             messages.append(f"speed_limit = {self.speed_limit} rad/s must be in (0, {MOTOR_SPEED_LIMIT}]")
         if self.reopening_min_duration > self.reopening_max_duration:
             messages.append("reopening_min_duration must not exceed reopening_max_duration")
-        for name in ("hold_entry_timeout", "pressure_build_up_timeout", "leakage_estimate_time_constant"):
+        for name in (
+            "hold_entry_timeout",
+            "pressure_build_up_timeout",
+            "leakage_estimate_time_constant",
+            "flow_gain_time_constant",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 messages.append(f"{name} = {value!r} s must be a positive number of seconds")
+        if not (math.isfinite(self.flow_gain_rate_limit) and self.flow_gain_rate_limit > 0.0):
+            messages.append(f"flow_gain_rate_limit = {self.flow_gain_rate_limit!r} 1/s must be positive")
+        if not 0.0 < self.flow_gain_min <= 1.0 <= self.flow_gain_max < math.inf:
+            messages.append(
+                f"the flow gain bounds [{self.flow_gain_min!r}, {self.flow_gain_max!r}] must hold 1 and be "
+                "positive and finite"
+            )
         for name, (low, high) in (
             ("boom angle", self.boom_angle_range),
             ("pressure", self.pressure_range),

@@ -1,7 +1,7 @@
 """The supervisor's compiled kernel on every scenario's settings and every variant, and its FMU state.
 
-Every comparison is exact: the 20 commands of every sample as float64 bit patterns (so -0.0 against 0.0 or
-two NaNs with different payloads would count as different), and the 21 state values at the end.
+Every comparison is exact: the 22 commands of every sample as float64 bit patterns (so -0.0 against 0.0 or
+two NaNs with different payloads would count as different), and the 28 state values at the end.
 
 * In the closed loop: the supervisor drives the project's rig model (the hydraulics and mechanics packages,
   coupled every 1 ms as in test_closed_loop_rig.py, from rest at theta1 = -0.3 rad) with each scenario's
@@ -223,6 +223,18 @@ VARIANTS = {
         "compressibility_feedforward": True,
         "leakage_estimation": True,
         "reopening_feedforward": ReopeningFeedforwardVariant.FLOW,
+    },
+    "robust-flow-gain": {
+        "reference_pressure_feedback": True,
+        "compressibility_feedforward": True,
+        "leakage_estimation": True,
+        "flow_gain_estimation": True,
+        "reopening_feedforward": ReopeningFeedforwardVariant.FLOW,
+    },
+    "flow-gain-speed-limit": {
+        "flow_gain_estimation": True,
+        "speed_limit": 150.0,
+        "flow_gain_rate_limit": 0.1,
     },
     "time-based": {"time_based_switching": True, "t1": 14.0, "t2": 17.5, "t3": 19.0},
     "time-based-pff": {
