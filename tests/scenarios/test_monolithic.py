@@ -4,7 +4,8 @@ The reference couples the same model modules in one ODE per 1 ms controller samp
 Radau at rtol 1e-8. The 1 ms Gauss-Seidel co-simulation of build/crane.ssp (built here from fmus/ by
 build.py) must stay within 0.1 mm of cylinder position and 1 bar of p_A of it: on the whole of
 `open-loop-validation` (40 s) and `position-1000rpm-p` (37 s), slow; and on the first 6 s of
-`position-1000rpm-p` (rest, then the first move), in the quick suite.
+`position-1000rpm-p` (rest, then the first move) and on the first 8 s of `benchmark` on a pump of volumetric
+efficiency 0.9 with the flow gain estimate on, in the quick suite.
 
 Also checked: the reference starts from the system file's own start values, the parameter mapping, the rest
 state, the assembled Jacobian against central differences, and the reference's convergence (rtol 1e-8
@@ -184,6 +185,30 @@ def test_the_start_of_position_1000rpm_p(crane_system):
     position, pressure = deviations(cosimulation, reference)
     assert position < POSITION_TOLERANCE
     assert pressure < PRESSURE_TOLERANCE
+
+
+def test_the_benchmarks_move_up_on_a_pump_delivering_less(crane_system):
+    """The benchmark's first 8 s (rest, the move up at 2800 rpm) on a pump of volumetric efficiency 0.9, with
+    the flow gain estimate: the co-simulation stays within the nominal runs' tolerance of the reference, and
+    the reference's g_raise has learnt the pump's 0.9 to 2 % (docs/controller.md: 2 % of a 10 % error in
+    0.4 s of the move; at the top of the move the motor saturates and g holds)."""
+    scenario = load_scenario("benchmark")
+    parameters = {
+        **scenario.parameters,
+        "controller.flow_gain_estimation": True,
+        "hydraulics.pump_volumetric_efficiency": 0.9,
+    }
+    stop = 8.0
+    reference = simulate_monolithic(parameters, stop_time=stop)
+    cosimulation = simulate(crane_system, stop_time=stop, parameters=parameters, progress=False)
+    assert cosimulation.status == "completed"
+    position, pressure = deviations(cosimulation, reference)
+    assert position < POSITION_TOLERANCE
+    assert pressure < PRESSURE_TOLERANCE
+    raising = reference.column("controller.estimated_flow_gain_raising")
+    assert raising[0] == 1.0
+    assert raising[-1] == pytest.approx(0.9, rel=0.02)
+    assert np.all(reference.column("controller.estimated_flow_gain_lowering") == 1.0)  # never lowered
 
 
 @pytest.mark.slow
