@@ -99,6 +99,12 @@ _COMMON = [
     "common/fmu_fmi2.py",
     "common/fmu_fmi3.py",
     "common/fmu_support.py",
+    "common/model_description.py",
+    "common/range_checks.py",
+    "common/state_bytes.py",
+    "common/step_timing.py",
+    "common/value_access.py",
+    "common/variable_table.py",
 ]
 _CACHES = ["common/numba_cache.py", "common/package_cache.py"]
 _MECHANICS = [

@@ -3,9 +3,8 @@
 An FMI 2.0 crane FMU class is ``class CraneX(Model, Fmi2Edition, Fmi2Slave)``: the model class (a
 :class:`~fmu_support.CraneFmu`) first, then this edition, then pythonfmu's slave class. The build writes
 that class (crane_build/fmu.py); the model, its checks, refusals and FMU state are the same in both editions
-(fmu_support.py). Each FMU bundles this file, with ``fmu_support.py``, under its own package name
-(``crane_<name>/common/fmu_fmi2.py``, crane_build/fmu.py).
-``fmu_support.py``.
+(fmu_support.py). Each FMU bundles this file, with ``fmu_support.py`` and the modules it imports, under its
+own package name (``crane_<name>/common/fmu_fmi2.py``, crane_build/fmu.py).
 """
 
 from __future__ import annotations
@@ -16,7 +15,9 @@ from xml.etree.ElementTree import Element
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
-from .fmu_support import CraneFmu, NumberAttributes, fmi_get, fmi_set
+from .fmu_support import CraneFmu
+from .model_description import NumberAttributes
+from .value_access import fmi_get, fmi_set
 
 __all__ = ["Fmi2Edition"]
 

@@ -16,7 +16,7 @@ class (crane_build/fmu.py); the model, its checks, refusals and FMU state are th
 * As with pythonfmu 0.7, a Python exception would come back as fmi3Fatal: the boundary never raises, it
   logs with fmi3Error severity and refuses the step (``do_step`` returns False: fmi3Discard).
 
-Each FMU bundles this file, with ``fmu_support.py``, under its own package name
+Each FMU bundles this file, with ``fmu_support.py`` and the modules it imports, under its own package name
 (``crane_<name>/common/fmu_fmi3.py``, crane_build/fmu.py).
 """
 
@@ -27,7 +27,9 @@ from typing import Any, ClassVar
 from pythonfmu3 import Boolean, Float64, Fmi3Causality, Fmi3Initial, Fmi3Variability, Int32, String
 from pythonfmu3.enums import Fmi3Status
 
-from .fmu_support import CraneFmu, NumberAttributes, fmi_get, fmi_set
+from .fmu_support import CraneFmu
+from .model_description import NumberAttributes
+from .value_access import fmi_get, fmi_set
 
 __all__ = ["Fmi3Edition"]
 

@@ -55,301 +55,51 @@ What the base class guarantees, so that each FMU does not write it again:
   that is not initialised yet, or that has other parameter values: the model is rebuilt from the state's
   parameters first.
 
-Every FMU bundles this file under a module name of its own (``crane_mechanics.common.fmu_support`` and so
-on, crane_build/fmu.py): all Python FMUs in one process share one ``sys.modules``.
+The class holds the declarations, the FMI functions and the FMU state; each of the other roles is a module
+of its own beside it:
+
+========================= ==============================================================================
+``variable_table.py``     the rows of a variable table (:class:`Parameter`, :class:`Input`, :class:`Output`)
+``range_checks.py``       the range and finiteness checks and their messages, the compiled per-step check
+``step_timing.py``        the step sizes a model accepts; :func:`samples_in_step`
+``value_access.py``       the editions' fast get and set paths and the output slots
+``state_bytes.py``        the FMU state's format, as bytes and back
+``model_description.py``  exact numbers, capability flags and unit definitions in modelDescription.xml
+``fmu_fmi2.py``           the FMI 2.0 edition (pythonfmu)
+``fmu_fmi3.py``           the FMI 3.0 edition (pythonfmu3)
+========================= ==============================================================================
+
+An FMU class imports what it needs from here (:class:`CraneFmu`, :class:`ModelError`, the table's rows,
+:func:`samples_in_step`). Every FMU bundles these files under a module name of its own
+(``crane_mechanics.common.fmu_support`` and so on, crane_build/fmu.py): all Python FMUs in one process share
+one ``sys.modules``.
 """
 
 from __future__ import annotations
 
-import json
 import math
 import operator
-import sys
 from collections.abc import Iterable
-from dataclasses import dataclass
 from typing import Any, ClassVar
-from xml.etree.ElementTree import Element, SubElement
+from xml.etree.ElementTree import Element
 
 import numpy as np
 
-__all__ = ["CraneFmu", "ModelError", "NumberAttributes", "fmi_get", "fmi_set", "samples_in_step"]
+from .model_description import finish_model_description
+from .range_checks import RangeCheck, first_non_finite_output, first_problem, within_bounds_checker
+from .state_bytes import STATE_FORMAT, state_from_bytes, state_to_bytes
+from .step_timing import samples_in_step, step_size_problem
+from .value_access import REMEMBERED_LISTS, OutputSlot, list_reader, output_list_reader, reference_ranges
+from .variable_table import Input, Output, Parameter, Variable
 
-_STATE_FORMAT = "crane-fmu-state/1"
+__all__ = ["CraneFmu", "Input", "ModelError", "Output", "Parameter", "samples_in_step"]
+
 # what a get of an unknown value reference returns, by the Python type of the variable's start value
 _PLACEHOLDERS: dict[type, Any] = {float: math.nan, int: 0, bool: False, str: ""}
 
 
-SAMPLE_INSTANT_TOLERANCE = 1e-6  # in sample times
-_REMEMBERED_LISTS = 64  # value-reference lists remembered per type: a host uses a few, a fuzzer many
-
-
-def _list_reader(names: list[str]) -> Any:
-    """A function returning the list of ``instance.<name>`` for ``names``, in one C call."""
-    if not names:
-        return lambda instance: []
-    if len(names) == 1:
-        single = operator.attrgetter(names[0])
-        return lambda instance: [single(instance)]
-    several = operator.attrgetter(*names)
-    return lambda instance: list(several(instance))
-
-
-def _tuple_reader(names: list[str]) -> Any:
-    """A function returning the tuple of ``instance.<name>`` for ``names``, in one C call."""
-    if not names:
-        return lambda instance: ()
-    if len(names) == 1:
-        single = operator.attrgetter(names[0])
-        return lambda instance: (single(instance),)
-    return operator.attrgetter(*names)
-
-
-def _output_list_reader(positions: list[int], count: int) -> Any:
-    """A function returning the list of the outputs at ``positions`` of an instance's output list (``count``
-    long), in one C call: a copy of the whole list when the positions are all of them in order (a host
-    fetching every output), else one ``itemgetter``."""
-    if not positions:
-        return lambda instance: []
-    if positions == list(range(count)):
-        return lambda instance: instance._output_values.copy()
-    if len(positions) == 1:
-        single = positions[0]
-        return lambda instance: [instance._output_values[single]]
-    pick = operator.itemgetter(*positions)
-    return lambda instance: list(pick(instance._output_values))
-
-
-class _OutputSlot:
-    """The class attribute of one output: its value lives at ``position`` in the instance's list
-    ``_output_values``, which :meth:`CraneFmu.write_outputs` replaces whole each step.
-
-    The list is never changed in place: setting one output through the attribute (``self.y = 1.0``, an FMU
-    state being set) puts a changed copy in its place, so that a list saved before a step keeps its values
-    and a refused step goes back to it by reference.
-    """
-
-    __slots__ = ("name", "position")
-
-    def __init__(self, name: str, position: int) -> None:
-        self.name = name
-        self.position = position
-
-    def __get__(self, instance: Any, owner: type | None = None) -> Any:
-        if instance is None:
-            return self
-        return instance._output_values[self.position]
-
-    def __set__(self, instance: Any, value: Any) -> None:
-        values = list(instance._output_values)
-        values[self.position] = value
-        instance._output_values = values
-
-
-def _within_bounds_checker(names: list[str], bounds: list[tuple[float, float]]) -> Any:
-    """A function of an instance, True if every ``instance.<name>`` lies within its ``(low, high)`` (NaN
-    fails every comparison): one chained comparison a value, compiled once, a quarter of the cost of a
-    loop over the values and their bounds."""
-    if not names:
-        return lambda instance: True
-    if not all(name.isidentifier() for name in names):  # not reachable as instance.<name>: a loop
-        read = _tuple_reader(names)
-        return lambda instance: all(
-            low <= value <= high for value, (low, high) in zip(read(instance), bounds, strict=True)
-        )
-    namespace: dict[str, Any] = {}
-    for index, (low, high) in enumerate(bounds):
-        namespace[f"low{index}"], namespace[f"high{index}"] = low, high
-    terms = " and ".join(f"low{index} <= instance.{name} <= high{index}" for index, name in enumerate(names))
-    exec(f"def within(instance):\n    return {terms}\n", namespace)  # the names are identifiers
-    return namespace["within"]
-
-
-def samples_in_step(current_time: float, step_size: float, sample_time: float) -> int:
-    """How many sample instants k * sample_time lie in [current_time, current_time + step_size).
-
-    A 1 ms controller stepped at 0.5 ms samples in every other step (1, 0, 1, 0, ...); stepped at 5 ms it
-    takes 5 samples a step. Times within a millionth of a sample time of a sample instant count as on it:
-    hosts that accumulate time (t += h, as ecos does) drift from k h by about 1e-11 s over 10^4 steps.
-    """
-    first = math.ceil(current_time / sample_time - SAMPLE_INSTANT_TOLERANCE)
-    after = math.ceil((current_time + step_size) / sample_time - SAMPLE_INSTANT_TOLERANCE)
-    return after - first
-
-
-@dataclass(frozen=True)
-class Parameter:
-    """A row of an FMU's variable table: a parameter, declared by :meth:`CraneFmu.declare`.
-
-    The Python type of ``start`` selects the FMI type (float: Real, int: Integer, bool: Boolean, str: String);
-    ``minimum`` and ``maximum`` bound a Real or Integer (None: unbounded). A tunable parameter may be changed
-    between steps.
-    """
-
-    name: str
-    start: float | int | bool | str
-    unit: str = ""
-    description: str = ""
-    minimum: float | None = None
-    maximum: float | None = None
-    tunable: bool = False
-
-
-@dataclass(frozen=True)
-class Input:
-    """A row of an FMU's variable table: an input, checked against its range before each step."""
-
-    name: str
-    start: float | int | bool
-    unit: str = ""
-    description: str = ""
-    minimum: float | None = None
-    maximum: float | None = None
-
-
-@dataclass(frozen=True)
-class Output:
-    """A row of an FMU's variable table: an output, with its exact initial value."""
-
-    name: str
-    start: float | int | bool
-    unit: str = ""
-    description: str = ""
-
-
-Variable = Parameter | Input | Output
-"""A row of an FMU's variable table (``fmus/<name>/fmu_variables.py``)."""
-
-
 class ModelError(Exception):
     """Raised by a model hook to refuse a step or an initialisation, with a message for the FMI log."""
-
-
-class _Checked:
-    """A declared Real or Integer variable with an allowed range, checked before it is used."""
-
-    __slots__ = ("maximum", "minimum", "name", "unit")
-
-    def __init__(self, name: str, unit: str, minimum: float | None, maximum: float | None) -> None:
-        self.name = name
-        self.unit = unit
-        self.minimum = -math.inf if minimum is None else float(minimum)
-        self.maximum = math.inf if maximum is None else float(maximum)
-
-    def problem(self, value: float) -> str | None:
-        """Return a message if ``value`` is not finite or outside the range, else None."""
-        if not math.isfinite(value):
-            return f"{self.name} = {value} is not a finite number; allowed range {self.range_text()}"
-        if value < self.minimum or value > self.maximum:
-            return f"{self.name} = {value!r} is outside its allowed range {self.range_text()}"
-        return None
-
-    def range_text(self) -> str:
-        unit = f" {self.unit}" if self.unit not in ("", "1") else ""  # no dimensionless "1"
-        if self.minimum == -math.inf and self.maximum == math.inf:
-            return f"(-inf, inf){unit}, finite values"
-        return f"[{self.minimum!r}, {self.maximum!r}]{unit}"
-
-
-def exact_text(value: float) -> str:
-    """The shortest text that reads back as the same float64 ("0", "10", "1.5707963267948966"): a host that
-    reads min and max from modelDescription.xml gets exactly the bounds that the FMU checks (16 significant
-    digits, as written before, are one unit in the last place off for pi / 2)."""
-    text = repr(value)
-    return text[:-2] if text.endswith(".0") else text
-
-
-class NumberAttributes:
-    """Mixin of an edition's Real (Float64) and Integer (Int32) variable classes: ``start``, ``unit``, ``min``
-    and ``max`` written so that they read back as the values the FMU uses (pythonfmu and pythonfmu3 write 16
-    significant digits: a geometry default of 3.3850000000000002 would read back as 3.385); infinite bounds
-    are left out. ``number_element`` finds the element that carries them (FMI 2.0: the Real or Integer child
-    of the ScalarVariable; FMI 3.0: the variable's own element)."""
-
-    integer: ClassVar[bool] = False
-
-    def __init__(self, name: str, unit: str, minimum: float | None, maximum: float | None, **kwargs: Any):
-        super().__init__(name, **kwargs)
-        self.attributes = (unit, minimum, maximum)
-
-    def number_element(self, node: Element) -> Element:
-        return node
-
-    def to_xml(self) -> Element:
-        node = super().to_xml()
-        element = self.number_element(node)
-        unit, minimum, maximum = self.attributes
-        text = (lambda value: str(int(value))) if self.integer else (lambda value: exact_text(float(value)))
-        if self.start is not None:
-            element.set("start", text(self.start))
-        if unit:
-            element.set("unit", unit)
-        for key, value in (("min", minimum), ("max", maximum)):
-            if value is not None and math.isfinite(value):
-                element.set(key, text(value))
-        return node
-
-
-def fmi_get(type_name: str, convert: Any = None) -> Any:
-    """The get function of an edition for ``type_name`` (``get_real = fmi_get("Real")``), with each value
-    passed through ``convert`` (bool, str) if given.
-
-    A value-reference list the host got before is read here, by its remembered reader, without a call of
-    :meth:`CraneFmu._get` (half a microsecond less a call: pythonfmu calls it for every fmi2Get)."""
-    if convert is None:
-
-        def get(self: CraneFmu, vrs: list[int]) -> list:
-            read = None if self._in_initialization_mode else self._list_readers[type_name].get(tuple(vrs))
-            return self._get(type_name, vrs) if read is None else read(self)
-
-    else:
-
-        def get(self: CraneFmu, vrs: list[int]) -> list:
-            read = None if self._in_initialization_mode else self._list_readers[type_name].get(tuple(vrs))
-            values = self._get(type_name, vrs) if read is None else read(self)
-            return [convert(value) for value in values]
-
-    return get
-
-
-def fmi_set(type_name: str, convert: Any = None) -> Any:
-    """The set function of an edition for ``type_name``, the values passed through ``convert`` if given.
-
-    A list of inputs and tunable parameters the host set before is written here, by its remembered names
-    in one dict update, without a call of :meth:`CraneFmu._set`. pythonfmu makes both lists nvr long, so the
-    zip is not strict, and has no keyword argument: ``strict=False`` alone costs 0.25 us a call in Python
-    3.11, ``strict=True`` more (its length check)."""
-    if convert is None:
-
-        def set_values(self: CraneFmu, vrs: list[int], values: list) -> None:
-            names = self._list_writers[type_name].get(tuple(vrs))
-            if names is None:
-                self._set(type_name, vrs, values)
-            else:
-                vars(self).update(zip(names, values))  # noqa: B905
-
-    else:
-
-        def set_values(self: CraneFmu, vrs: list[int], values: list) -> None:
-            names = self._list_writers[type_name].get(tuple(vrs))
-            values = [convert(value) for value in values]
-            if names is None:
-                self._set(type_name, vrs, values)
-            else:
-                vars(self).update(zip(names, values))  # noqa: B905
-
-    return set_values
-
-
-def _encode(value: Any) -> Any:
-    if isinstance(value, np.ndarray):
-        return {"ndarray": value.tolist(), "dtype": str(value.dtype), "shape": list(value.shape)}
-    return value
-
-
-def _decode(value: Any) -> Any:
-    if isinstance(value, dict) and "ndarray" in value:
-        return np.array(value["ndarray"], dtype=value["dtype"]).reshape(value["shape"])
-    return value
 
 
 class CraneFmu:
@@ -395,9 +145,9 @@ class CraneFmu:
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        self._checked_parameters: list[_Checked] = []
-        self._checked_every_step: list[_Checked] = []  # inputs and tunable parameters
-        self._checked_inputs: list[_Checked] = []
+        self._checked_parameters: list[RangeCheck] = []
+        self._checked_every_step: list[RangeCheck] = []  # inputs and tunable parameters
+        self._checked_inputs: list[RangeCheck] = []
         self._output_names: list[str] = []
         self._initialized = False
         self._failed_permanently: str | None = None
@@ -415,9 +165,9 @@ class CraneFmu:
         self._list_writers: dict[str, dict[tuple[int, ...], tuple[str, ...]]] = {
             t: {} for t in self._readable
         }
-        # the outputs' values in the order of their declarations (the _OutputSlot class attributes read
-        # them); replaced whole, never changed in place
-        self._output_values: list = []
+        # the outputs' values in the order of their declarations, public for the OutputSlot class attributes
+        # and the output readers of value_access.py; replaced whole, never changed in place
+        self.output_values: list = []
         self._output_positions: dict[int, int] = {}  # value reference of an output: its position in the list
         self._within_bounds: Any = None  # the per-step range check (_prepare_step_checks)
         self._parameter_names: list[str] = []
@@ -470,7 +220,7 @@ class CraneFmu:
         variability = "tunable" if tunable else "fixed"
         self._declare(name, start, "parameter", variability, unit, description, minimum, maximum)
         if not isinstance(start, (bool, str)):
-            self._checked_parameters.append(_Checked(name, unit, minimum, maximum))
+            self._checked_parameters.append(RangeCheck(name, unit, minimum, maximum))
             if tunable:
                 self._checked_every_step.append(self._checked_parameters[-1])
 
@@ -487,27 +237,27 @@ class CraneFmu:
         variability = "continuous" if isinstance(start, float) else "discrete"
         self._declare(name, start, "input", variability, unit, description, minimum, maximum)
         if not isinstance(start, bool):
-            self._checked_inputs.append(_Checked(name, unit, minimum, maximum))
+            self._checked_inputs.append(RangeCheck(name, unit, minimum, maximum))
             self._checked_every_step.append(self._checked_inputs[-1])
 
     def output(self, name: str, start: float | int | bool, unit: str = "", description: str = "") -> None:
         """Declare an output with an exact initial value (so that ``fmpy validate`` accepts the FMU).
 
         Its value is kept in the instance's output list, read through a class attribute of the FMU class
-        (:class:`_OutputSlot`), so that :meth:`write_outputs` is one assignment and a host's get of outputs
-        one C call on that list; ``self.<name>`` reads and sets it as before.
+        (:class:`value_access.OutputSlot`), so that :meth:`write_outputs` is one assignment and a host's get
+        of outputs one C call on that list; ``self.<name>`` reads and sets it as before.
         """
         position = len(self._output_names)
         slot = type(self).__dict__.get(name)
         if slot is None:
-            setattr(type(self), name, _OutputSlot(name, position))
-        elif not (isinstance(slot, _OutputSlot) and slot.position == position):
+            setattr(type(self), name, OutputSlot(name, position))
+        elif not (isinstance(slot, OutputSlot) and slot.position == position):
             raise TypeError(
                 f"{name}: output number {position} of {type(self).__name__}, which already has the class "
                 f"attribute {slot!r} (every instance of a class declares the same outputs in the same order)"
             )
         self._output_names.append(name)
-        self._output_values = [*self._output_values, start]
+        self.output_values = [*self.output_values, start]
         variability = "continuous" if isinstance(start, float) else "discrete"
         self._declare(name, start, "output", variability, unit, description, None, None)
 
@@ -570,25 +320,13 @@ class CraneFmu:
 
     def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
         """The slave class's model description with the FMU state flags, the variable-step flag and the
-        UnitDefinitions our units need, without a build timestamp (optional, and it would make two builds of
-        the same sources differ). The flags are set on the CoSimulation element here too: pythonfmu3 0.3.4
-        writes canHandleVariableCommunicationStepSize from the wrong option."""
+        UnitDefinitions our units need (:func:`model_description.finish_model_description`)."""
         flags = {
             **{flag: True for flag in self.STATE_FLAGS},
             "canHandleVariableCommunicationStepSize": self.can_handle_variable_step,
             **(model_options or {}),
         }
-        root = super().to_xml(flags)
-        root.attrib.pop("generationDateAndTime", None)
-        co_simulation = root.find("CoSimulation")
-        for flag, value in flags.items():
-            co_simulation.set(flag, str(value).lower())
-        if self._units:
-            definitions = Element("UnitDefinitions")
-            for unit in sorted(self._units):
-                SubElement(definitions, "Unit", {"name": unit})
-            root.insert(list(root).index(co_simulation) + 1, definitions)
-        return root
+        return finish_model_description(super().to_xml(flags), flags, self._units)
 
     # ----------------------------------------------------------------------------------------------------
     # Hooks for subclasses
@@ -617,14 +355,14 @@ class CraneFmu:
         """Set every output, in the order of the declarations, from ``values`` (one value each; a list the
         caller does not keep or change afterwards: ``array.tolist()``). The list becomes the outputs' store
         itself: one assignment, where a dict update of the output attributes cost about 50 ns an output."""
-        self._output_values = values
+        self.output_values = values
 
     def write_outputs_by_name(self, values: dict[str, Any]) -> None:
         """Set the outputs named in ``values`` (the others keep their values), in one new output list."""
-        outputs = list(self._output_values)
+        outputs = list(self.output_values)
         for name, value in values.items():
             outputs[self._output_names.index(name)] = value
-        self._output_values = outputs
+        self.output_values = outputs
 
     def checkpoint(self) -> Any:
         """The internal state saved before each step, to roll back a refused one (default:
@@ -680,24 +418,27 @@ class CraneFmu:
             return self._refuse("doStep called before exitInitializationMode")
         if not math.isfinite(current_time):
             return self._refuse(f"communication point = {current_time!r} s is not a finite number")
-        problem = None if step_size == self._accepted_step_size else self._step_size_problem(step_size)
+        if step_size == self._accepted_step_size:
+            problem = None
+        else:
+            problem = step_size_problem(step_size, self.maximum_step_size, self.sample_time)
         if problem is None and not self._within_bounds(self):
             problem = self._first_problem(self._checked_every_step)
         if problem is not None:
             return self._refuse(problem)
         self._accepted_step_size = step_size
-        saved_outputs = self._output_values  # never changed in place: a refused step goes back to it
+        saved_outputs = self.output_values  # never changed in place: a refused step goes back to it
         saved_state = self.checkpoint()
         try:
             self.advance(current_time, step_size)
-            problem = self._first_non_finite_output(self._output_values)
+            problem = first_non_finite_output(self._output_names, self.output_values)
         except ModelError as error:
             problem = str(error)
         except Exception as error:  # an exception escaping here would be fatal
             problem = f"step at t = {current_time!r} s failed: {type(error).__name__}: {error}"
         if problem is None:
             return True
-        self._output_values = saved_outputs
+        self.output_values = saved_outputs
         self.restore(saved_state)
         return self._refuse(problem)
 
@@ -710,50 +451,13 @@ class CraneFmu:
         self._pending_problem = message
         self.log(message, self.ERROR)
 
-    def _step_size_problem(self, step_size: float) -> str | None:
-        if not (step_size > 0.0 and math.isfinite(step_size)):
-            return f"communication step size = {step_size!r} s is not allowed; it must be positive and finite"
-        if self.maximum_step_size is not None and step_size > self.maximum_step_size:
-            return (
-                f"communication step size = {step_size!r} s is outside its allowed range "
-                f"(0, {self.maximum_step_size!r}] s"
-            )
-        if self.sample_time is not None:
-            multiple, fraction = step_size / self.sample_time, self.sample_time / step_size
-            whole_multiple = abs(multiple - round(multiple)) <= 1e-9 and round(multiple) >= 1
-            whole_fraction = abs(fraction - round(fraction)) <= 1e-9 * fraction
-            if not (whole_multiple or whole_fraction):
-                return (
-                    f"communication step size = {step_size!r} s is neither a whole multiple nor a whole "
-                    f"fraction of the sample time {self.sample_time!r} s"
-                )
-        return None
-
     def _prepare_step_checks(self) -> None:
-        """Precompute what the per-step checks read, so that a step with good values costs well under 1 us.
+        """Compile the per-step range check (:func:`range_checks.within_bounds_checker`), so that a step
+        with good values costs well under 1 us."""
+        self._within_bounds = within_bounds_checker(self._checked_every_step)
 
-        Variables without a declared range need only be finite: they are compared with the largest finite
-        floats (an infinity or NaN fails).
-        """
-        checked = self._checked_every_step
-        bounds = [(max(v.minimum, -sys.float_info.max), min(v.maximum, sys.float_info.max)) for v in checked]
-        self._within_bounds = _within_bounds_checker([v.name for v in checked], bounds)
-
-    def _first_problem(self, checked: list[_Checked]) -> str | None:
-        for variable in checked:
-            problem = variable.problem(getattr(self, variable.name))
-            if problem is not None:
-                return problem
-        return None
-
-    def _first_non_finite_output(self, values: list) -> str | None:
-        """The message for the first output in ``values`` (the output list) that is not finite."""
-        if math.isfinite(sum(values)):  # a third of the cost of testing each; an overflow tests each below
-            return None
-        for name, value in zip(self._output_names, values, strict=True):
-            if not math.isfinite(value):
-                return f"the model computed {name} = {value}; the step is refused and the outputs are kept"
-        return None
+    def _first_problem(self, checked: list[RangeCheck]) -> str | None:
+        return first_problem(checked, self)
 
     # ----------------------------------------------------------------------------------------------------
     # Getting and setting values: a host passes the same few value-reference lists every step, so each list
@@ -777,10 +481,10 @@ class CraneFmu:
         if all(vr in readers for vr in vrs):
             positions = [self._output_positions.get(vr) for vr in vrs]
             if None in positions:  # not only outputs: by attribute
-                read = _list_reader([self.vars[vr].name for vr in vrs])
+                read = list_reader([self.vars[vr].name for vr in vrs])
             else:
-                read = _output_list_reader(positions, len(self._output_names))
-            if len(self._list_readers[type_name]) < _REMEMBERED_LISTS:
+                read = output_list_reader(positions, len(self._output_names))
+            if len(self._list_readers[type_name]) < REMEMBERED_LISTS:
                 self._list_readers[type_name][key] = read
             return read(self)
         unknown = [vr for vr in vrs if vr not in readers]
@@ -801,20 +505,8 @@ class CraneFmu:
             else:
                 its_type = next(name for name, readers in self._readable.items() if vr in readers)
                 reasons.append(f"{vr} is {variable.name}, a {its_type}")
-        return f"{', '.join(reasons)} (this FMU has {type_name} value references {self._ranges(type_name)})"
-
-    def _ranges(self, type_name: str) -> str:
-        references = sorted(self._readable[type_name])
-        if not references:
-            return "none"
-        runs, first, last = [], references[0], references[0]
-        for vr in references[1:]:
-            if vr != last + 1:
-                runs.append(f"{first}-{last}" if last > first else f"{first}")
-                first = vr
-            last = vr
-        runs.append(f"{first}-{last}" if last > first else f"{first}")
-        return ", ".join(runs)
+        references = reference_ranges(list(self._readable[type_name]))
+        return f"{', '.join(reasons)} (this FMU has {type_name} value references {references})"
 
     def _set(self, type_name: str, vrs: list[int], values: list) -> None:
         """A set of a value-reference list the edition's set function does not know yet (``fmi_set``): each
@@ -822,7 +514,7 @@ class CraneFmu:
         key = tuple(vrs)
         names = self._settable[type_name]
         settable_in_every_state = all(vr in names and vr not in self._fixed_parameters for vr in vrs)
-        if settable_in_every_state and len(self._list_writers[type_name]) < _REMEMBERED_LISTS:
+        if settable_in_every_state and len(self._list_writers[type_name]) < REMEMBERED_LISTS:
             self._list_writers[type_name][key] = tuple(names[vr] for vr in vrs)
         for vr, value in zip(vrs, values, strict=True):
             name = names.get(vr)
@@ -851,7 +543,7 @@ class CraneFmu:
     def _get_fmu_state(self) -> dict[str, Any]:
         variables = {variable.name: variable.getter() for variable in self.vars.values()}
         return {
-            "format": _STATE_FORMAT,
+            "format": STATE_FORMAT,
             "model": self._identity(),
             "variables": variables,
             "arrays": {key: np.array(value, copy=True) for key, value in self.state_arrays().items()},
@@ -861,7 +553,7 @@ class CraneFmu:
 
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
         model = state.get("model") if isinstance(state, dict) else None
-        if not isinstance(state, dict) or state.get("format") != _STATE_FORMAT or model != self._identity():
+        if not isinstance(state, dict) or state.get("format") != STATE_FORMAT or model != self._identity():
             # pythonfmu has no error return here: mark the instance failed so its next step is refused.
             self._fail(f"refused an FMU state made by {model!r}; this FMU is {self._identity()!r}")
             return
@@ -910,17 +602,8 @@ class CraneFmu:
 
     @staticmethod
     def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:
-        encoded = dict(state)
-        encoded["arrays"] = {key: _encode(value) for key, value in state["arrays"].items()}
-        # json writes floats with repr(), which round-trips every float64 exactly.
-        return json.dumps(encoded, sort_keys=True).encode("utf-8")
+        return state_to_bytes(state)
 
     @staticmethod
     def _fmu_state_from_bytes(data: bytes) -> dict[str, Any]:
-        try:
-            state = json.loads(data.decode("utf-8"))
-        except (UnicodeDecodeError, ValueError):
-            return {"format": None, "model": "unreadable bytes"}
-        if isinstance(state, dict) and isinstance(state.get("arrays"), dict):
-            state["arrays"] = {key: _decode(value) for key, value in state["arrays"].items()}
-        return state
+        return state_from_bytes(data)

@@ -160,7 +160,7 @@ def test_a_get_of_several_value_references_returns_each_in_the_hosts_order(probe
 def test_samples_in_step_with_exact_and_accumulated_time():
     """A 1 ms sampler: one sample a 1 ms step, 1-0-1-0 at 0.5 ms, five at 5 ms; also with time accumulated
     as t += h (ecos), which drifts from k h by about 1e-11 s over 2e4 steps."""
-    from fmus.common.fmu_support import samples_in_step
+    from fmus.common.step_timing import samples_in_step
 
     assert [samples_in_step(k * 1e-3, 1e-3, 1e-3) for k in range(5)] == [1] * 5
     assert [samples_in_step(k * 0.5e-3, 0.5e-3, 1e-3) for k in range(6)] == [1, 0, 1, 0, 1, 0]
@@ -174,11 +174,14 @@ def test_samples_in_step_with_exact_and_accumulated_time():
 
 
 def test_a_range_message_leaves_out_a_dimensionless_or_empty_unit():
-    from fmus.common.fmu_support import _Checked
+    from fmus.common.range_checks import RangeCheck
 
-    assert (
-        _Checked("share", "1", 0.0, 1.0).problem(2.0) == "share = 2.0 is outside its allowed range [0.0, 1.0]"
+    share, count, u = (
+        RangeCheck("share", "1", 0.0, 1.0),
+        RangeCheck("count", "", 0, 5),
+        RangeCheck("u", "m", -1, 1),
     )
-    assert _Checked("count", "", 0, 5).problem(6) == "count = 6 is outside its allowed range [0.0, 5.0]"
-    assert _Checked("u", "m", -1.0, 1.0).problem(1.5) == "u = 1.5 is outside its allowed range [-1.0, 1.0] m"
-    assert _Checked("x", "1", None, None).range_text() == "(-inf, inf), finite values"
+    assert share.problem(2.0) == "share = 2.0 is outside its allowed range [0.0, 1.0]"
+    assert count.problem(6) == "count = 6 is outside its allowed range [0.0, 5.0]"
+    assert u.problem(1.5) == "u = 1.5 is outside its allowed range [-1.0, 1.0] m"
+    assert RangeCheck("x", "1", None, None).range_text() == "(-inf, inf), finite values"
