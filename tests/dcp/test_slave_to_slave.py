@@ -171,3 +171,29 @@ def test_an_nrt_step_whose_peer_data_never_comes_ends_in_error(serve, example_fm
         f"NRT step 1 waited {NRT_INPUT_TIMEOUT_S:g} s for the new data of its input data id(s) 7"
         in plant.log_text()
     )
+
+
+@pytest.mark.slow
+def test_nrt_benchmark_with_controller_and_hydraulics_served_slave_to_slave_gives_the_same_bytes(
+    crane_fmu, project_build, serve, run_cli, tmp_path
+):
+    controller = serve(crane_fmu("controller"), name="controller")
+    hydraulics = serve(crane_fmu("hydraulics"), name="hydraulics")
+    system = project_build / "crane.ssp"
+    common = ("run", "benchmark", "--system", system, "--no-progress")
+    local = run_cli(*common, "--out", tmp_path / "local", timeout=600)
+    remote = run_cli(
+        *common,
+        "--dcp",
+        f"controller={controller.description}",
+        "--dcp",
+        f"hydraulics={hydraulics.description}",
+        "--out",
+        tmp_path / "dcp",
+        timeout=1800,
+    )
+    assert local.returncode == remote.returncode == 0, local.stderr + remote.stderr
+    assert digest(tmp_path / "dcp" / "results.csv") == digest(tmp_path / "local" / "results.csv")
+    summary = json.loads((tmp_path / "dcp" / "summary.json").read_text())
+    routed = {route["to"] for entries in summary["dcp_routes"].values() for route in entries}
+    assert routed == {"controller", "hydraulics"}  # each feeds the other straight
