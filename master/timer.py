@@ -26,6 +26,18 @@ real-time run (:mod:`master.dcp.srt_clock`) the lowest-numbered other one (:func
 :func:`served_slave_processor`): two SCHED_FIFO processes of equal priority on one processor would take
 turns only when one sleeps, and the master reads the clock without sleeping for the last
 :data:`SPIN_S` before each deadline.
+
+The claim is taken for every thread of the interpreter (:func:`threads_of_the_interpreter`), not only
+the calling one: Linux schedules threads, and ``sched_setscheduler(0)`` and ``sched_setaffinity(0)``
+change the caller alone. A thread left at the normal priority on any processor (the master's heartbeats to
+a DCP slave, :mod:`master.dcp.heartbeat`, started before the run) that holds the interpreter lock when a
+busy process preempts it keeps the SCHED_FIFO loop waiting for the lock for the normal scheduler's slice,
+several milliseconds: a priority inversion. Claimed, such a thread runs on the loop's processor at the
+loop's priority, between the loop's steps, and lets go of the lock before the loop needs it again;
+threads started after the claim inherit it from the thread that starts them. The loop's waits are sleeps
+but for the last :data:`SPIN_S` of each step, so the kernel's real-time throttling
+(``/proc/sys/kernel/sched_rt_runtime_us``: SCHED_FIFO gets 950 ms of each second) never comes near it,
+and a SCHED_FIFO thread's sleeps have no timer slack (the kernel ignores it for real-time threads).
 """
 
 from __future__ import annotations
@@ -33,6 +45,7 @@ from __future__ import annotations
 import gc
 import math
 import os
+import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -147,12 +160,13 @@ class SlackCollection:
 
 class ProcessorClaim:
     """The standard measures of a real-time process, taken by :meth:`take` and given back by
-    :meth:`give_back`: pinned to one processor (the other processes named on the others), SCHED_FIFO, and
-    the garbage collector's objects frozen with automatic collection off (collect in the slack with
-    :class:`SlackCollection`)."""
+    :meth:`give_back`: every thread of the interpreter pinned to one processor (the other processes named
+    on the others) and at SCHED_FIFO, and the garbage collector's objects frozen with automatic collection off
+    (collect in the slack with :class:`SlackCollection`)."""
 
     def __init__(self) -> None:
-        self._previous: tuple[Any, Any, Any, bool] | None = None  # affinity, policy, parameters, collecting
+        self._previous: dict[int, tuple[Any, Any, Any]] | None = None  # thread: affinity, policy, parameters
+        self._was_collecting = False
 
     @property
     def taken(self) -> bool:
@@ -161,14 +175,16 @@ class ProcessorClaim:
     def take(
         self, choose: Callable[[set[int]], int | None], other_processes: list[int] | None = None
     ) -> dict[str, Any]:
-        """Pin this process to the processor ``choose`` picks from those it may use (and
-        ``other_processes`` to the rest), ask for SCHED_FIFO and stop the collector; what was granted."""
+        """Pin every thread of the interpreter to the processor ``choose`` picks from those the calling thread
+        may use (and ``other_processes`` to the rest), ask for SCHED_FIFO for each and stop the collector;
+        what was granted."""
         if self._previous is not None:
             raise RuntimeError("the processor is claimed already")
         granted: dict[str, Any] = {"cpu": None, "scheduler": "SCHED_OTHER", "garbage_collection": None}
-        affinity = _ask(os.sched_getaffinity, 0)
-        policy, parameters = _ask(os.sched_getscheduler, 0), _ask(os.sched_getparam, 0)
-        self._previous = (affinity, policy, parameters, gc.isenabled())
+        threads = threads_of_the_interpreter()
+        self._previous = {thread: _settings_of(thread) for thread in threads}
+        self._was_collecting = gc.isenabled()
+        affinity = self._previous[threads[0]][0]
         cpu = None if affinity is None else choose(set(affinity))
         if cpu is not None and _ask(os.sched_setaffinity, 0, {cpu}) is not None:
             granted["cpu"] = cpu
@@ -179,6 +195,12 @@ class ProcessorClaim:
                 granted["scheduler"] = "SCHED_OTHER (SCHED_FIFO not permitted)"
             else:
                 granted["scheduler"] = f"SCHED_FIFO {FIFO_PRIORITY}"
+        for thread in threads[1:]:  # the others as the calling thread now is (a thread gone meanwhile: none)
+            if granted["cpu"] is not None:
+                _ask(os.sched_setaffinity, thread, {cpu})
+            if granted["scheduler"].startswith("SCHED_FIFO"):
+                _ask(os.sched_setscheduler, thread, os.SCHED_FIFO, os.sched_param(FIFO_PRIORITY))
+        granted["threads"] = len(threads)
         gc.collect()
         gc.freeze()
         gc.disable()
@@ -186,18 +208,41 @@ class ProcessorClaim:
         return granted
 
     def give_back(self) -> None:
-        """Give back what :meth:`take` changed (nothing if nothing is taken)."""
+        """Give back what :meth:`take` changed (nothing if nothing is taken), to each thread that is still
+        there."""
         if self._previous is None:
             return
-        affinity, policy, parameters, was_collecting = self._previous
-        self._previous = None
-        if was_collecting:
+        previous, self._previous = self._previous, None
+        if self._was_collecting:
             gc.enable()
         gc.unfreeze()
-        if policy is not None and parameters is not None:
-            _ask(os.sched_setscheduler, 0, policy, parameters)
-        if affinity is not None:
-            _ask(os.sched_setaffinity, 0, affinity)
+        calling = threads_of_the_interpreter()[0]
+        for thread, (affinity, policy, parameters) in previous.items():
+            target = 0 if thread == calling else thread
+            if policy is not None and parameters is not None:
+                _ask(os.sched_setscheduler, target, policy, parameters)
+            if affinity is not None:
+                _ask(os.sched_setaffinity, target, affinity)
+
+
+def threads_of_the_interpreter() -> list[int]:
+    """The operating system's ids (``threading.get_native_id``) of this interpreter's threads, the calling
+    thread's first: those that take the interpreter lock. A library's own worker threads (OpenBLAS's
+    pool) are not among them and keep their scheduling: such a pool's caller waits for its workers by
+    spinning, and workers pinned to the caller's processor at the caller's SCHED_FIFO priority would never
+    run while it spins."""
+    calling = threading.get_native_id()
+    others = {thread.native_id for thread in threading.enumerate() if thread.native_id is not None}
+    return [calling, *sorted(others - {calling})]
+
+
+def _settings_of(thread: int) -> tuple[Any, Any, Any]:
+    """The affinity, scheduling policy and its parameters of ``thread`` (None where unknown)."""
+    return (
+        _ask(os.sched_getaffinity, thread),
+        _ask(os.sched_getscheduler, thread),
+        _ask(os.sched_getparam, thread),
+    )
 
 
 @contextmanager

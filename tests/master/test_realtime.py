@@ -8,6 +8,7 @@ from __future__ import annotations
 import gc
 import json
 import os
+import threading
 import time
 
 import pytest
@@ -23,6 +24,7 @@ from master.timer import (
     claim_the_processor,
     loop_processor,
     served_slave_processor,
+    threads_of_the_interpreter,
 )
 
 
@@ -138,3 +140,29 @@ def test_a_processor_claim_is_taken_once_and_given_back():
     assert not claim.taken and gc.isenabled()
     assert os.sched_getaffinity(0) == affinity
     claim.give_back()  # nothing taken: nothing to give
+
+
+def test_the_claim_takes_the_threads_started_before_it_and_gives_them_back():
+    """A thread that runs before the claim (the master's heartbeats) is pinned and scheduled as the calling
+    thread is while the claim holds, and has its own settings back afterwards: it cannot hold the
+    interpreter lock at a lower priority than the loop that waits for it."""
+    stop = threading.Event()
+    beside = threading.Thread(target=stop.wait, name="beside the loop")
+    beside.start()
+    try:
+        assert threads_of_the_interpreter()[0] == threading.get_native_id()
+        assert set(threads_of_the_interpreter()) == {thread.native_id for thread in threading.enumerate()}
+        before = os.sched_getaffinity(beside.native_id), os.sched_getscheduler(beside.native_id)
+        claim = ProcessorClaim()
+        try:
+            granted = claim.take(loop_processor)
+            assert granted["threads"] == len(threading.enumerate())
+            assert os.sched_getaffinity(beside.native_id) == os.sched_getaffinity(0)
+            assert os.sched_getscheduler(beside.native_id) == os.sched_getscheduler(0)
+            assert os.sched_getparam(beside.native_id) == os.sched_getparam(0)
+        finally:
+            claim.give_back()
+        assert (os.sched_getaffinity(beside.native_id), os.sched_getscheduler(beside.native_id)) == before
+    finally:
+        stop.set()
+        beside.join()
