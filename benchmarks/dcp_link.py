@@ -6,16 +6,20 @@ the link figures of a soft real-time run.
     python -m benchmarks.dcp_link srt [--seconds 60] [--load 2] [--source DIR]
                                                           the benchmark scenario for that long with its
                                                           controller served in SRT: lateness and link,
-                                                          beside --load busy loops, then the floor
+                                                          beside --load busy loops, and the floor
 
 Each runs ``python -m master serve`` and ``python -m master simulate`` / ``run`` as a user would (build.py
 first), prints the step cost in the loop (summary.json's ``wall_time_per_step_us``) beside the whole
 process's wall time, and for ``srt`` the lateness, the ``dcp_links`` figures (the late-step rate: steps
 without a new output of the slave since the step before, and the longest run of them) and the machine's
-own floor over the same time (``benchmarks.durable_runs floor``: the gaps a clock-reading loop at
-SCHED_FIFO sees, run after the link); docs/dcp.md quotes them. ``--load N`` starts N busy-loop processes at
-normal priority beside the two (and stops them), ``--source`` runs the master and the server of another
-checkout (built) to compare with, the floor always from this one.
+own floor over the same time: ``benchmarks.durable_runs floor`` beside the run on each of the two
+processors the master loop and the served slave take (a task at SCHED_FIFO that wakes at every
+millisecond and counts how late it woke; it runs from before the master starts to its end), the late
+steps per second as a multiple of the floor's wake-ups later than :data:`LATE_WAKEUP_S` per second, and
+the steal time of the machine's processors (/proc/stat: a virtual machine's hypervisor running something
+else); docs/dcp.md quotes them. ``--load N`` starts N busy-loop processes at normal priority beside the
+two (and stops them), ``--source`` runs the master and the server of another checkout (built) to compare
+with, the floor always from this one.
 """
 
 from __future__ import annotations
@@ -30,8 +34,14 @@ import tempfile
 import time
 from pathlib import Path
 
+from benchmarks.durable_runs import floor_line
+from master.timer import loop_processor, served_slave_processor
+
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = ROOT / "build"
+FLOOR_COMMAND = [sys.executable, "-m", "benchmarks.durable_runs", "floor", "--seconds", "86400", "--json"]
+STEP_S = 1e-3  # [s] the benchmark scenario's step
+LATE_WAKEUP_S = 5e-4  # [s] a floor's wake-up this late is a stall a step could not hide
 
 
 class Served:
@@ -143,15 +153,60 @@ def load_average() -> str:
     return ", ".join(f"{value:.2f}" for value in os.getloadavg())
 
 
-def floor(seconds: float) -> str:
-    """The machine's own stalls over ``seconds`` (benchmarks.durable_runs floor, its line)."""
-    done = subprocess.run(
-        [sys.executable, "-m", "benchmarks.durable_runs", "floor", "--seconds", f"{seconds:g}"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-    )
-    return done.stdout.strip() or done.stderr[-500:]
+class Floors:
+    """The machine's own stalls beside the run: ``benchmarks.durable_runs floor`` on each of the processors
+    the master loop and the served slave take (:func:`master.timer.loop_processor`,
+    :func:`master.timer.served_slave_processor`), for the block's time, and the steal time of the virtual
+    machine's processors (/proc/stat) over it."""
+
+    def __init__(self) -> None:
+        allowed = os.sched_getaffinity(0)
+        self.processors = [
+            cpu for cpu in (loop_processor(allowed), served_slave_processor(allowed)) if cpu is not None
+        ]
+        self.processes: list[subprocess.Popen] = []
+        self.figures: list[dict] = []
+        self.steal_fraction = 0.0  # of all the processors' time
+        self._ticks = _ticks()
+
+    def __enter__(self) -> Floors:
+        self._ticks = _ticks()
+        self.processes = [
+            subprocess.Popen(
+                [*FLOOR_COMMAND, "--cpu", str(cpu)],
+                cwd=ROOT,
+                stdout=subprocess.PIPE,
+                text=True,
+            )
+            for cpu in self.processors
+        ]
+        return self
+
+    def __exit__(self, *exception: object) -> None:
+        for process in self.processes:
+            process.send_signal(signal.SIGTERM)
+        outputs = [process.communicate(timeout=60)[0] for process in self.processes]
+        self.figures = [json.loads(output) for output in outputs if output.strip()]
+        steal, total = (after - before for after, before in zip(_ticks(), self._ticks, strict=True))
+        self.steal_fraction = steal / total if total else 0.0
+
+    def late_wakeup_rate(self) -> float:
+        """The wake-ups later than :data:`LATE_WAKEUP_S` per second [1/s], of all the processors together."""
+        return sum(
+            figures[f"later_than_{LATE_WAKEUP_S:g}_s"] / figures["seconds"] for figures in self.figures
+        )
+
+    def lines(self) -> list[str]:
+        return [
+            f"CPU {figures['cpu']} {figures['seconds']:.1f} s, {figures['scheduler']}: {floor_line(figures)}"
+            for figures in self.figures
+        ]
+
+
+def _ticks() -> tuple[int, int]:
+    """The machine's steal time and all its processors' time so far, in clock ticks (/proc/stat)."""
+    values = [int(value) for value in Path("/proc/stat").read_text().split("\n")[0].split()[1:]]
+    return values[7], sum(values[:8])
 
 
 def srt(seconds: float, load: int, source: Path) -> None:
@@ -160,29 +215,31 @@ def srt(seconds: float, load: int, source: Path) -> None:
         folder = Path(folder)
         served = Served(source / "build" / "fmus" / "CraneController.fmu", folder, source)
         try:
-            summary, wall, error = attempt(
-                "run",
-                "benchmark",
-                "--stop-time",
-                str(seconds),
-                "--realtime",
-                "--dcp",
-                f"controller={served.description}",
-                "--out",
-                str(folder / "srt"),
-                source=source,
-            )
+            with Floors() as floors:
+                summary, wall, error = attempt(
+                    "run",
+                    "benchmark",
+                    "--stop-time",
+                    str(seconds),
+                    "--realtime",
+                    "--dcp",
+                    f"controller={served.description}",
+                    "--out",
+                    str(folder / "srt"),
+                    source=source,
+                )
         finally:
             served.stop()
         after = load_average()
-        machine = floor(seconds)
     print(
         f"benchmark for {seconds:g} s, controller served in SRT from {source} ({wall:.1f} s whole process), "
-        f"{load} busy loops beside; load average {before} before, {after} after"
+        f"{load} busy loops beside; load average {before} before, {after} after; "
+        f"steal {100 * floors.steal_fraction:.1f} % of the processors' time"
     )
+    for line in floors.lines():
+        print(f"  floor            {line}")
     if summary is None:
         print(f"  failed           {error.splitlines()[-1] if error else 'without a message'}")
-        print(f"  floor            {machine}")
         return
     link = summary["dcp_links"]["controller"]
     steps = link["steps"]
@@ -190,7 +247,13 @@ def srt(seconds: float, load: int, source: Path) -> None:
         f"  late steps       {link['late_steps']} of {steps} ({100 * link['late_steps'] / steps:.3f} %), "
         f"longest run {link['longest_late_run_steps']}"
     )
-    print(f"  floor            {machine}")
+    floor_rate = floors.late_wakeup_rate()
+    step_rate = link["late_steps"] / (steps * STEP_S)
+    print(
+        f"  against floor    {step_rate:.2f} late steps per second, the floor {floor_rate:.2f} wake-ups "
+        f"later than {1e3 * LATE_WAKEUP_S:g} ms per second (its processors together): "
+        + (f"{step_rate / floor_rate:.2f} times the floor" if floor_rate else "no floor to compare with")
+    )
     print(
         f"  master lateness  p50 {1e3 * summary['realtime_lateness_p50_s']:.3f} ms, p99 "
         f"{1e3 * summary['realtime_lateness_p99_s']:.3f} ms, "

@@ -4,7 +4,8 @@
     python -m benchmarks.durable_runs memory [--short 600] [--long 3600]  peak memory of two run lengths
     python -m benchmarks.durable_runs realtime [--seconds 30] [--rounds 1] [--source DIR]
                                                                         --realtime lateness and overruns
-    python -m benchmarks.durable_runs floor [--seconds 60]               the machine's own stalls
+    python -m benchmarks.durable_runs floor [--seconds 60] [--cpu N] [--json]
+                                                                        the machine's own stalls
 
 Each prints its figures (docs/performance.md, "Durable runs", quotes them). ``loop`` steps the crane system
 (build/crane.ssp, built by build.py) in this process, once recording into memory and once streaming to a
@@ -19,7 +20,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
+import signal
 import statistics
 import subprocess
 import sys
@@ -31,6 +34,7 @@ from master.algorithm import FixedStepAlgorithm
 from master.observer import Recorder, ResultStream
 from master.system import System
 from master.system_structure import load_system_structure
+from master.timer import FIFO_PRIORITY, loop_processor
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -140,42 +144,92 @@ def realtime(arguments: argparse.Namespace) -> None:
         )
 
 
+FLOOR_PERIOD_S = 1e-3  # [s] the floor's wake-ups: the period of the master's steps and the slave's ticks
+FLOOR_THRESHOLDS_S = (1e-4, 5e-4, 1e-3, 5e-3)  # [s] a wake-up later than each is counted
+
+
+class WakeupTally:
+    """The lateness of a periodic task's wake-ups: how many were later than each of ``thresholds_s``, the
+    latest, and how many periods passed without a wake-up at all (inside the late ones)."""
+
+    def __init__(
+        self, period_s: float = FLOOR_PERIOD_S, thresholds_s: tuple[float, ...] = FLOOR_THRESHOLDS_S
+    ):
+        self.period_s = period_s
+        self.thresholds_s = thresholds_s
+        self.counts = [0] * len(thresholds_s)
+        self.wakeups = 0
+        self.longest_s = 0.0
+        self.periods_missed = 0
+
+    def add(self, deadline: float, woke: float) -> float:
+        """Count a wake-up at ``woke`` [s] for ``deadline`` [s]; the next deadline, the first period boundary
+        after ``woke`` (a stall counts once, the periods it covered as missed)."""
+        lateness = max(0.0, woke - deadline)
+        self.wakeups += 1
+        self.longest_s = max(self.longest_s, lateness)
+        for k, threshold in enumerate(self.thresholds_s):
+            self.counts[k] += lateness > threshold
+        missed = math.floor(lateness / self.period_s)
+        self.periods_missed += missed
+        return deadline + (missed + 1) * self.period_s
+
+    def figures(self) -> dict[str, float | int]:
+        """The tally as ``floor --json`` prints it, keyed by what :func:`floor_line` reads."""
+        figures: dict[str, float | int] = {"wakeups": self.wakeups}
+        for threshold, count in zip(self.thresholds_s, self.counts, strict=True):
+            figures[f"later_than_{threshold:g}_s"] = count
+        figures["longest_s"] = self.longest_s
+        figures["periods_missed"] = self.periods_missed
+        return figures
+
+
+def floor_line(figures: dict[str, float | int]) -> str:
+    """A tally's figures (:meth:`WakeupTally.figures`) in a line."""
+    late = [(key, value) for key, value in figures.items() if key.startswith("later_than_")]
+    return (
+        f"{figures['wakeups']} wake-ups, late "
+        + ", ".join(f"> {1e3 * float(key[11:-2]):g} ms {value}" for key, value in late)
+        + f", longest {1e3 * figures['longest_s']:.2f} ms, {figures['periods_missed']} periods missed"
+    )
+
+
 def stall_floor(arguments: argparse.Namespace) -> None:
-    """How often the machine itself stops a process that wants nothing but the CPU: a loop that only reads
-    the clock, pinned to one processor, at SCHED_FIFO where allowed, without garbage collection, counts the
-    gaps between two readings. A gap longer than a step's slack is an overrun no master can avoid; on a
-    virtual machine the gaps are the hypervisor's (the steal time of /proc/stat)."""
+    """How often the machine itself keeps a periodic real-time task from running when it is due, as
+    cyclictest measures it: a task pinned to one processor at SCHED_FIFO (a priority above the master's and
+    the served slave's, so that it measures the machine and not them) sleeps until each millisecond's
+    deadline and counts how late it woke (:class:`WakeupTally`). A wake-up later than a step's slack is an
+    overrun no master can avoid; on a virtual machine the long ones are the hypervisor's (steal time in
+    /proc/stat). It only sleeps between deadlines, so the kernel's real-time throttling (SCHED_FIFO gets
+    950 ms of each second) never holds it, as it would a loop that spins. Ends after ``--seconds`` or at
+    SIGTERM, and prints its tally (``--json``: as JSON)."""
     import gc
 
-    thresholds_s = (1e-4, 5e-4, 1e-3, 5e-3)
-    processor = max(os.sched_getaffinity(0))
-    os.sched_setaffinity(0, {processor})
+    processor = loop_processor(os.sched_getaffinity(0)) if arguments.cpu is None else arguments.cpu
+    if processor is not None:
+        os.sched_setaffinity(0, {processor})
+    priority = FIFO_PRIORITY + 1
     try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
-        scheduler = "SCHED_FIFO 10"
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        scheduler = f"SCHED_FIFO {priority}"
     except (PermissionError, OSError):
         scheduler = "normal (SCHED_FIFO refused)"
+    stopping = []
+    signal.signal(signal.SIGTERM, lambda number, frame: stopping.append(number))
     gc.disable()
-    clock = time.perf_counter_ns
-    counts = [0] * len(thresholds_s)
-    limits = [round(threshold * 1e9) for threshold in thresholds_s]
-    worst = 0
-    last = clock()
-    end = last + round(arguments.seconds * 1e9)
-    while last < end:
-        now = clock()
-        gap = now - last
-        last = now
-        if gap > limits[0]:
-            worst = max(worst, gap)
-            for k, limit in enumerate(limits):
-                counts[k] += gap > limit
+    tally = WakeupTally()
+    clock = time.perf_counter
+    start = clock()
+    deadline, end = start + FLOOR_PERIOD_S, start + arguments.seconds
+    while deadline < end and not stopping:
+        time.sleep(max(0.0, deadline - clock()))
+        deadline = tally.add(deadline, clock())
     gc.enable()
-    print(
-        f"{arguments.seconds:g} s on CPU {processor}, {scheduler}: "
-        + ", ".join(f"gaps > {1e3 * t:g} ms {n}" for t, n in zip(thresholds_s, counts, strict=True))
-        + f", longest {worst / 1e6:.2f} ms"
-    )
+    figures = {"seconds": clock() - start, "cpu": processor, "scheduler": scheduler, **tally.figures()}
+    if arguments.json:
+        print(json.dumps(figures))
+    else:
+        print(f"{figures['seconds']:.1f} s on CPU {processor}, {scheduler}: {floor_line(figures)}")
 
 
 def main() -> None:
@@ -193,6 +247,10 @@ def main() -> None:
     command.add_argument("--source", default=str(ROOT), help="the source tree of the master to run")
     command = commands.add_parser("floor")
     command.add_argument("--seconds", type=float, default=60.0)
+    command.add_argument(
+        "--cpu", type=int, default=None, help="the processor (the master loop's if not given)"
+    )
+    command.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     arguments = parser.parse_args()
     {"loop": loop, "memory": memory, "realtime": realtime, "floor": stall_floor}[arguments.command](arguments)
     sys.stdout.flush()

@@ -13,6 +13,7 @@ import time
 
 import pytest
 
+from benchmarks.durable_runs import WakeupTally, floor_line
 from master.cli import EXIT_OK
 from master.timer import (
     BINS_PER_SECOND,
@@ -166,3 +167,26 @@ def test_the_claim_takes_the_threads_started_before_it_and_gives_them_back():
     finally:
         stop.set()
         beside.join()
+
+
+def test_the_floor_counts_each_late_wake_up_once_and_the_periods_it_missed():
+    """benchmarks.durable_runs floor's tally, from given deadlines and wake-ups [s] at a 1 ms period: on
+    time, 0.3 ms late, 0.7 ms late, and a 12.4 ms stall whose next deadline is the first after it."""
+    tally = WakeupTally(period_s=1e-3, thresholds_s=(5e-4, 1e-3, 5e-3))
+    assert tally.add(1.000, 1.000) == pytest.approx(1.001, abs=1e-12)
+    assert tally.add(1.001, 1.0013) == pytest.approx(1.002, abs=1e-12)
+    assert tally.add(1.002, 1.0027) == pytest.approx(1.003, abs=1e-12)
+    assert tally.add(1.003, 1.0154) == pytest.approx(1.016, abs=1e-12)  # 12 periods passed without a wake-up
+    assert tally.add(1.016, 1.0159) == pytest.approx(1.017, abs=1e-12)  # early (a clock's tick): on time
+    figures = tally.figures()
+    assert figures["wakeups"] == 5
+    assert (figures["later_than_0.0005_s"], figures["later_than_0.001_s"], figures["later_than_0.005_s"]) == (
+        2,
+        1,
+        1,
+    )
+    assert figures["longest_s"] == pytest.approx(12.4e-3, abs=1e-12)
+    assert figures["periods_missed"] == 12
+    assert floor_line(figures) == (
+        "5 wake-ups, late > 0.5 ms 2, > 1 ms 1, > 5 ms 1, longest 12.40 ms, 12 periods missed"
+    )
