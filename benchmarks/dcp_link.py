@@ -34,8 +34,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from benchmarks.durable_runs import floor_line
-from master.timer import loop_processor, served_slave_processor
+from master.timer import floor_line, later_than, loop_processor, served_slave_processor
 
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = ROOT / "build"
@@ -192,9 +191,7 @@ class Floors:
 
     def late_wakeup_rate(self) -> float:
         """The wake-ups later than :data:`LATE_WAKEUP_S` per second [1/s], of all the processors together."""
-        return sum(
-            figures[f"later_than_{LATE_WAKEUP_S:g}_s"] / figures["seconds"] for figures in self.figures
-        )
+        return sum(figures[later_than(LATE_WAKEUP_S)] / figures["seconds"] for figures in self.figures)
 
     def lines(self) -> list[str]:
         return [

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import signal
 import statistics
@@ -34,7 +33,7 @@ from master.algorithm import FixedStepAlgorithm
 from master.observer import Recorder, ResultStream
 from master.system import System
 from master.system_structure import load_system_structure
-from master.timer import FIFO_PRIORITY, loop_processor
+from master.timer import FIFO_PRIORITY, FLOOR_PERIOD_S, WakeupTally, floor_line, loop_processor
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -142,56 +141,6 @@ def realtime(arguments: argparse.Namespace) -> None:
             f"{source.name}: {steps} steps, {late} overruns ({1e4 * late / steps:.2f} per 10,000), "
             + ", ".join(f"{key[9:]} {value}" for key, value in figures.items())
         )
-
-
-FLOOR_PERIOD_S = 1e-3  # [s] the floor's wake-ups: the period of the master's steps and the slave's ticks
-FLOOR_THRESHOLDS_S = (1e-4, 5e-4, 1e-3, 5e-3)  # [s] a wake-up later than each is counted
-
-
-class WakeupTally:
-    """The lateness of a periodic task's wake-ups: how many were later than each of ``thresholds_s``, the
-    latest, and how many periods passed without a wake-up at all (inside the late ones)."""
-
-    def __init__(
-        self, period_s: float = FLOOR_PERIOD_S, thresholds_s: tuple[float, ...] = FLOOR_THRESHOLDS_S
-    ):
-        self.period_s = period_s
-        self.thresholds_s = thresholds_s
-        self.counts = [0] * len(thresholds_s)
-        self.wakeups = 0
-        self.longest_s = 0.0
-        self.periods_missed = 0
-
-    def add(self, deadline: float, woke: float) -> float:
-        """Count a wake-up at ``woke`` [s] for ``deadline`` [s]; the next deadline, the first period boundary
-        after ``woke`` (a stall counts once, the periods it covered as missed)."""
-        lateness = max(0.0, woke - deadline)
-        self.wakeups += 1
-        self.longest_s = max(self.longest_s, lateness)
-        for k, threshold in enumerate(self.thresholds_s):
-            self.counts[k] += lateness > threshold
-        missed = math.floor(lateness / self.period_s)
-        self.periods_missed += missed
-        return deadline + (missed + 1) * self.period_s
-
-    def figures(self) -> dict[str, float | int]:
-        """The tally as ``floor --json`` prints it, keyed by what :func:`floor_line` reads."""
-        figures: dict[str, float | int] = {"wakeups": self.wakeups}
-        for threshold, count in zip(self.thresholds_s, self.counts, strict=True):
-            figures[f"later_than_{threshold:g}_s"] = count
-        figures["longest_s"] = self.longest_s
-        figures["periods_missed"] = self.periods_missed
-        return figures
-
-
-def floor_line(figures: dict[str, float | int]) -> str:
-    """A tally's figures (:meth:`WakeupTally.figures`) in a line."""
-    late = [(key, value) for key, value in figures.items() if key.startswith("later_than_")]
-    return (
-        f"{figures['wakeups']} wake-ups, late "
-        + ", ".join(f"> {1e3 * float(key[11:-2]):g} ms {value}" for key, value in late)
-        + f", longest {1e3 * figures['longest_s']:.2f} ms, {figures['periods_missed']} periods missed"
-    )
 
 
 def stall_floor(arguments: argparse.Namespace) -> None:

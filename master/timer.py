@@ -125,6 +125,65 @@ class RealTimeTimer:
         }
 
 
+FLOOR_PERIOD_S = 1e-3  # [s] a floor's wake-ups: the period of the master's steps and the slave's ticks
+FLOOR_THRESHOLDS_S = (1e-4, 5e-4, 1e-3, 5e-3)  # [s] a wake-up later than each is counted
+
+
+class WakeupTally:
+    """The lateness of a periodic task's wake-ups (the machine's own floor, ``benchmarks.durable_runs
+    floor``): how many were later than each of ``thresholds_s``, the latest, and how many periods passed
+    without a wake-up at all (inside the late ones)."""
+
+    def __init__(
+        self, period_s: float = FLOOR_PERIOD_S, thresholds_s: tuple[float, ...] = FLOOR_THRESHOLDS_S
+    ) -> None:
+        self.period_s = period_s
+        self.thresholds_s = thresholds_s
+        self.counts = [0] * len(thresholds_s)
+        self.wakeups = 0
+        self.longest_s = 0.0
+        self.periods_missed = 0
+
+    def add(self, deadline: float, woke: float) -> float:
+        """Count a wake-up at ``woke`` [s] for ``deadline`` [s]; the next deadline, the first period boundary
+        after ``woke`` (a stall counts once, the periods it covered as missed)."""
+        lateness = max(0.0, woke - deadline)
+        self.wakeups += 1
+        self.longest_s = max(self.longest_s, lateness)
+        for k, threshold in enumerate(self.thresholds_s):
+            self.counts[k] += lateness > threshold
+        missed = math.floor(lateness / self.period_s)
+        self.periods_missed += missed
+        return deadline + (missed + 1) * self.period_s
+
+    def figures(self) -> dict[str, float | int]:
+        """The tally as ``floor --json`` prints it, keyed by what :func:`floor_line` reads."""
+        figures: dict[str, float | int] = {"wakeups": self.wakeups}
+        for threshold, count in zip(self.thresholds_s, self.counts, strict=True):
+            figures[later_than(threshold)] = count
+        figures["longest_s"] = self.longest_s
+        figures["periods_missed"] = self.periods_missed
+        return figures
+
+
+def later_than(threshold_s: float) -> str:
+    """The key of :meth:`WakeupTally.figures` that counts the wake-ups later than ``threshold_s`` [s]."""
+    return f"later_than_{threshold_s:g}_s"
+
+
+def floor_line(figures: dict[str, float | int]) -> str:
+    """A tally's figures (:meth:`WakeupTally.figures`) in a line."""
+    return (
+        f"{figures['wakeups']} wake-ups, late "
+        + ", ".join(
+            f"> {1e3 * threshold:g} ms {figures[later_than(threshold)]}"
+            for threshold in FLOOR_THRESHOLDS_S
+            if later_than(threshold) in figures
+        )
+        + f", longest {1e3 * figures['longest_s']:.2f} ms, {figures['periods_missed']} periods missed"
+    )
+
+
 def loop_processor(allowed: set[int]) -> int | None:
     """The processor a paced master loop takes among ``allowed``: the highest-numbered one (None with a
     single processor: there is nothing to take)."""

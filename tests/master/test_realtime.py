@@ -13,7 +13,6 @@ import time
 
 import pytest
 
-from benchmarks.durable_runs import WakeupTally, floor_line
 from master.cli import EXIT_OK
 from master.timer import (
     BINS_PER_SECOND,
@@ -22,7 +21,9 @@ from master.timer import (
     ProcessorClaim,
     RealTimeTimer,
     SlackCollection,
+    WakeupTally,
     claim_the_processor,
+    floor_line,
     loop_processor,
     served_slave_processor,
     threads_of_the_interpreter,
@@ -170,8 +171,9 @@ def test_the_claim_takes_the_threads_started_before_it_and_gives_them_back():
 
 
 def test_the_floor_counts_each_late_wake_up_once_and_the_periods_it_missed():
-    """benchmarks.durable_runs floor's tally, from given deadlines and wake-ups [s] at a 1 ms period: on
-    time, 0.3 ms late, 0.7 ms late, and a 12.4 ms stall whose next deadline is the first after it."""
+    """The floor's tally (benchmarks.durable_runs floor) from given deadlines and wake-ups [s] at a 1 ms
+    period: on time, 0.3 ms late, 0.7 ms late, and a 12.4 ms stall whose next deadline is the first after
+    it."""
     tally = WakeupTally(period_s=1e-3, thresholds_s=(5e-4, 1e-3, 5e-3))
     assert tally.add(1.000, 1.000) == pytest.approx(1.001, abs=1e-12)
     assert tally.add(1.001, 1.0013) == pytest.approx(1.002, abs=1e-12)
