@@ -6,7 +6,10 @@ where the element is left out), in every state after registering, and goes to it
 The master's waits (a slave loading its model, the master loading another component) may be longer than
 that, so the heartbeats come from a thread, at half the interval; what the slave answers
 (``RSP_state_ack``) the master's own receive takes in. The thread ends when :meth:`Heartbeat.stop` is
-called, or at the first failure to send, which it keeps for the master to raise (:attr:`failure`).
+called, or at the first failure to send, which it keeps for the master to raise (:attr:`failure`). In a
+paced run the master's real-time claim takes this thread too (:class:`master.timer.ProcessorClaim`): it
+runs on the loop's processor at the loop's SCHED_FIFO priority, so that it never holds the interpreter
+lock at a lower priority than the loop waiting for it.
 """
 
 from __future__ import annotations
