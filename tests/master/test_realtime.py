@@ -8,6 +8,7 @@ from __future__ import annotations
 import gc
 import json
 import os
+import threading
 import time
 
 import pytest
@@ -20,9 +21,12 @@ from master.timer import (
     ProcessorClaim,
     RealTimeTimer,
     SlackCollection,
+    WakeupTally,
     claim_the_processor,
+    floor_line,
     loop_processor,
     served_slave_processor,
+    threads_of_the_interpreter,
 )
 
 
@@ -138,3 +142,53 @@ def test_a_processor_claim_is_taken_once_and_given_back():
     assert not claim.taken and gc.isenabled()
     assert os.sched_getaffinity(0) == affinity
     claim.give_back()  # nothing taken: nothing to give
+
+
+def test_the_claim_takes_the_threads_started_before_it_and_gives_them_back():
+    """A thread that runs before the claim (the master's heartbeats) is pinned and scheduled as the calling
+    thread is while the claim holds, and has its own settings back afterwards: it cannot hold the
+    interpreter lock at a lower priority than the loop that waits for it."""
+    stop = threading.Event()
+    beside = threading.Thread(target=stop.wait, name="beside the loop")
+    beside.start()
+    try:
+        assert threads_of_the_interpreter()[0] == threading.get_native_id()
+        assert set(threads_of_the_interpreter()) == {thread.native_id for thread in threading.enumerate()}
+        before = os.sched_getaffinity(beside.native_id), os.sched_getscheduler(beside.native_id)
+        claim = ProcessorClaim()
+        try:
+            granted = claim.take(loop_processor)
+            assert granted["threads"] == len(threading.enumerate())
+            assert os.sched_getaffinity(beside.native_id) == os.sched_getaffinity(0)
+            assert os.sched_getscheduler(beside.native_id) == os.sched_getscheduler(0)
+            assert os.sched_getparam(beside.native_id) == os.sched_getparam(0)
+        finally:
+            claim.give_back()
+        assert (os.sched_getaffinity(beside.native_id), os.sched_getscheduler(beside.native_id)) == before
+    finally:
+        stop.set()
+        beside.join()
+
+
+def test_the_floor_counts_each_late_wake_up_once_and_the_periods_it_missed():
+    """The floor's tally (benchmarks.durable_runs floor) from given deadlines and wake-ups [s] at a 1 ms
+    period: on time, 0.3 ms late, 0.7 ms late, and a 12.4 ms stall whose next deadline is the first after
+    it."""
+    tally = WakeupTally(period_s=1e-3, thresholds_s=(5e-4, 1e-3, 5e-3))
+    assert tally.add(1.000, 1.000) == pytest.approx(1.001, abs=1e-12)
+    assert tally.add(1.001, 1.0013) == pytest.approx(1.002, abs=1e-12)
+    assert tally.add(1.002, 1.0027) == pytest.approx(1.003, abs=1e-12)
+    assert tally.add(1.003, 1.0154) == pytest.approx(1.016, abs=1e-12)  # 12 periods passed without a wake-up
+    assert tally.add(1.016, 1.0159) == pytest.approx(1.017, abs=1e-12)  # early (a clock's tick): on time
+    figures = tally.figures()
+    assert figures["wakeups"] == 5
+    assert (figures["later_than_0.0005_s"], figures["later_than_0.001_s"], figures["later_than_0.005_s"]) == (
+        2,
+        1,
+        1,
+    )
+    assert figures["longest_s"] == pytest.approx(12.4e-3, abs=1e-12)
+    assert figures["periods_missed"] == 12
+    assert floor_line(figures) == (
+        "5 wake-ups, late > 0.5 ms 2, > 1 ms 1, > 5 ms 1, longest 12.40 ms, 12 periods missed"
+    )
