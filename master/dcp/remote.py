@@ -173,7 +173,9 @@ class LinkOptions:
     ``setup_timeout_s``: for those of register, configuration, initialisation and the first step (in SRT:
     for the first outputs after the slave's clock started), in which a slave may load and compile its
     model; ``max_late_steps``: SRT steps in a row without new outputs from the slave that the run tolerates
-    (each keeps the last values)."""
+    (each keeps the last values) while the newest output is also older than that many steps' time: steps
+    that the master runs back to back after an overrun of its own come faster than the slave's clock and do
+    not count against the slave."""
 
     response_timeout_s: float = 5.0
     setup_timeout_s: float = 120.0
@@ -1020,7 +1022,10 @@ class DcpSlave:
                     raise self._fail(
                         f"no outputs within {self.options.setup_timeout_s:g} s of its clock's start"
                     )
-            elif self.link.late_run > self.options.max_late_steps:
+            elif (
+                self.link.late_run > self.options.max_late_steps
+                and now - self._newest_output_at > self.options.max_late_steps * step_size
+            ):
                 raise self._fail(
                     f"no new outputs for {self.link.late_run} steps in a row (more than the "
                     f"{self.options.max_late_steps} tolerated; the last arrived "

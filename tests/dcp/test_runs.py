@@ -149,7 +149,10 @@ def test_srt_unplugged_slave_fails_the_run_within_the_tolerated_steps(example_fm
         result = _srt_run(example_fmus, description, tmp_path / "srt", stop_time=4.0, max_late_steps=1000)
     assert result.status == "failed"
     assert result.error.component == "plant"
-    assert "no new outputs for 1001 steps in a row" in str(result.error)
+    # the 1001st late step, or a later one where the master ran steps back to back after an overrun of its
+    # own (those come faster than the slave's clock: the newest output is older than 1000 steps' time too)
+    late_run = int(re.search(r"no new outputs for (\d+) steps in a row", str(result.error)).group(1))
+    assert 1001 <= late_run <= 1001 + 50
     assert f"{address[0]}:{address[1]}" in str(result.error)
     failed_at = result.summary["failed_at_step"]
     # the 500th output PDU (the initialisation rounds' among them) is the last; noticed 1001 steps later (a
