@@ -9,8 +9,11 @@ that data id (DCP 1.0, the PDU's ``pdu_seq_id``), modulo 65536. The receiver kee
 - the newest number again: a *duplicate*, dropped;
 - a number behind the newest: *out of order*, dropped (it is older than the value in use).
 
-A step at which no new PDU had arrived since the step before keeps the last value: that step is *late*
-(counted; more than a given number in a row ends the run, see :mod:`master.dcp.remote`).
+A step at which no new PDU had arrived since the step before keeps the last value. It is *late* (counted;
+more than a given number in a row ends the run, see :mod:`master.dcp.remote`) when the newest PDU is also
+older than one step: the slave missed a tick, or its outputs were delayed. Steps that the master runs back to
+back after a stall of its own (it catches up) come faster than the slave's ticks and find no new PDU each
+time, but they find a fresh one: they are not late (the master's own lateness is reported beside the link).
 """
 
 from __future__ import annotations
@@ -90,10 +93,11 @@ class LinkStatistics:
         self.late_run = 0
         self.invalid = 0  # datagrams that failed validation, or came from an unknown sender
 
-    def step(self, fresh: bool, age: float) -> None:
-        """Note one step: whether a new output PDU had arrived since the last, and the newest one's age."""
+    def step(self, fresh: bool, age: float, period: float) -> None:
+        """Note one step: whether a new output PDU had arrived since the last, the newest one's age [s] and
+        the step's period [s] (a step without a new PDU is late if that PDU is older than a period)."""
         self.age.add(age)
-        if fresh:
+        if fresh or age <= period:
             self.late_run = 0
         else:
             self.late_steps += 1

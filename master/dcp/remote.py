@@ -1014,7 +1014,7 @@ class DcpSlave:
             self._send_inputs()
             self._poll()
             now = time.perf_counter()
-            self.link.step(self._fresh_outputs, now - self._newest_output_at)
+            self.link.step(self._fresh_outputs, now - self._newest_output_at, step_size)
             self._running_outputs = self._running_outputs or self._fresh_outputs
             self._fresh_outputs = False
             if not self._running_outputs:  # the slave's first step may load what it needs: a setup's time
