@@ -37,11 +37,16 @@ from .feedforward import (
     velocity_feedforward,
 )
 from .flow_gain_estimation import (
+    MINIMUM_DELIVERED_SPEED,
+    WINDOW_DIRECTION,
+    WINDOW_SIZE,
+    WINDOW_START_POSITION,
     FlowGainEstimator,
     gain_of_direction,
-    lagged_rate,
     learned_flow_gain,
-    measured_flow_gain,
+    next_window,
+    window_compression_angle,
+    window_reading,
 )
 from .leakage_estimation import (
     REST_ANGULAR_VELOCITY,
@@ -152,10 +157,11 @@ _S_FFF_TARGET = _S_LOGIC + LOGIC_STATE_COUNT
 _S_FFF_PILOT, _S_FFF_TIME = _S_FFF_TARGET + 1, _S_FFF_TARGET + 2
 _S_VALVES_WERE_OPEN, _S_FFF_STARTED, _S_START_ANGLE, _S_MULTIPLIER = 13, 14, 15, 16
 _S_PREVIOUS_ANGLE, _S_ANGULAR_VELOCITY, _S_REST_SAMPLES, _S_HAS_MOVED = 17, 18, 19, 20
-_S_LAGGED_MOTOR_SPEED, _S_PREVIOUS_PRESSURE, _S_PRESSURE_RATE = 21, 22, 23  # flow_gain_estimation's lag
-_S_GAIN_RAISING, _S_GAIN_LOWERING = 24, 25  # g_raise, g_lower
-_S_PREVIOUS_PUMP_PRESSURE, _S_PUMP_PRESSURE_RATE = 26, 27  # p_PA and its lagged rate
-STATE_COUNT = 28
+_S_FLOW_GAIN_WINDOW = 21  # flow_gain_estimation's window, WINDOW_SIZE values
+_S_GAIN_RAISING = _S_FLOW_GAIN_WINDOW + WINDOW_SIZE  # g_raise
+_S_GAIN_LOWERING = _S_GAIN_RAISING + 1  # g_lower
+STATE_COUNT = 33
+assert _S_GAIN_LOWERING + 1 == STATE_COUNT
 assert _S_FFF_TIME + 1 == _S_VALVES_WERE_OPEN
 
 # parameters
@@ -347,45 +353,32 @@ def _position_control(
 
 
 @njit(cache=True)
-def _learn_flow_gain(state, parameters, flags, m, angle, angular_velocity, identifiable):
-    """The flow gain's lagged measurements after this sample, and g_raise or g_lower learnt from them if
-    ``identifiable`` (position modes, POCVs open now and before, speed reference within its limit)."""
-    factor = parameters[_P_VELOCITY_FACTOR]  # the lag of the differentiated angle, for every signal
-    sample_time = parameters[_P_SAMPLE_TIME]
-    p_a = m[1]
-    state[_S_LAGGED_MOTOR_SPEED] += factor * (m[5] - state[_S_LAGGED_MOTOR_SPEED])
-    state[_S_PRESSURE_RATE] = lagged_rate(
-        factor, sample_time, state[_S_PREVIOUS_PRESSURE], state[_S_PRESSURE_RATE], p_a
-    )
-    state[_S_PREVIOUS_PRESSURE] = p_a
-    state[_S_PUMP_PRESSURE_RATE] = lagged_rate(
-        factor, sample_time, state[_S_PREVIOUS_PUMP_PRESSURE], state[_S_PUMP_PRESSURE_RATE], m[3]
-    )
-    state[_S_PREVIOUS_PUMP_PRESSURE] = m[3]
-    if not identifiable:
-        return
-    ab = parameters[_P_AB]
-    ac = parameters[_P_AC]
-    offset = parameters[_P_OFFSET]
-    position = _cylinder_length(angle, ab, ac, offset) - parameters[_P_CYLINDER_MIN]
-    air = parameters[_P_DEAD_VOLUME + 2]  # the assumed air fraction
-    # the chamber's volume V_A(x) at p_A, the pump line's V_PA at p_PA (the POCV's drop between them grows
-    # with the flow)
-    compression_speed = compressibility_speed(
-        parameters[_P_DEAD_VOLUME], 0.0, air, position, p_a, state[_S_PRESSURE_RATE]
-    ) + compressibility_speed(
-        0.0, parameters[_P_DEAD_VOLUME + 1], air, 0.0, m[3], state[_S_PUMP_PRESSURE_RATE]
-    )
+def _learn_flow_gain(state, parameters, flags, m, angle, balance_holds):
+    """The flow gain's window after this sample, and g_raise or g_lower learnt from its reading while the boom
+    moves in it (``balance_holds``: position modes, POCVs open now and before)."""
     multiplier = state[_S_MULTIPLIER] if flags[_F_LEAKAGE_ESTIMATION] else 1.0
-    leakage_speed = multiplier * nominal_leakage_speed(m[3], m[2], m[4])
-    motor_speed = state[_S_LAGGED_MOTOR_SPEED]
-    measured = measured_flow_gain(
-        _length_rate_per_angle(angle, ab, ac, offset) * angular_velocity,  # x_dot (eq 4.41)
-        compression_speed,
-        motor_speed,
-        leakage_speed,
+    delivered_speed = m[5] - multiplier * nominal_leakage_speed(m[3], m[2], m[4])
+    position = (
+        _cylinder_length(angle, parameters[_P_AB], parameters[_P_AC], parameters[_P_OFFSET])
+        - parameters[_P_CYLINDER_MIN]
     )
-    index = _S_GAIN_RAISING if motor_speed - leakage_speed > 0.0 else _S_GAIN_LOWERING
+    window = state[_S_FLOW_GAIN_WINDOW : _S_FLOW_GAIN_WINDOW + WINDOW_SIZE]
+    if not next_window(window, balance_holds, delivered_speed, position, m[1], m[3]):
+        return
+    compression = window_compression_angle(
+        window,
+        parameters[_P_DEAD_VOLUME],
+        parameters[_P_DEAD_VOLUME + 1],
+        parameters[_P_DEAD_VOLUME + 2],
+        position,
+        m[1],
+        m[3],
+    )
+    travel = position - window[WINDOW_START_POSITION]
+    measured = window_reading(window, travel, compression, delivered_speed, parameters[_P_SAMPLE_TIME])
+    if not abs(delivered_speed) >= MINIMUM_DELIVERED_SPEED:
+        return  # at rest the window's sum gathers only the leakage estimate's error
+    index = _S_GAIN_RAISING if window[WINDOW_DIRECTION] > 0.0 else _S_GAIN_LOWERING
     state[index] = learned_flow_gain(
         parameters[_P_GAIN_FACTOR],
         parameters[_P_GAIN_CHANGE],
@@ -642,9 +635,7 @@ def _sample(state, parameters, flags, trajectory, m, commands):
     commands[_C_MOTOR_SPEED] = limit if total > limit else (-limit if total < -limit else total)
     if flags[_F_FLOW_GAIN_ESTIMATION]:
         moving_freely = (mode == _POSITION or mode == _AFTER_HOLD) and valves_open and valves_were_open
-        _learn_flow_gain(
-            state, parameters, flags, m, angle, angular_velocity, moving_freely and -limit <= total <= limit
-        )
+        _learn_flow_gain(state, parameters, flags, m, angle, moving_freely)
     commands[_C_POCV_OPEN] = 1.0 if valves_open else 0.0
     commands[_C_MODE] = mode
     commands[_C_REASON] = state[_S_LOGIC + _LOGIC_REASON]
@@ -852,8 +843,6 @@ def initial_state(settings: ControllerSettings, start_angle: float) -> np.ndarra
     state[_S_START_ANGLE] = start_angle
     state[_S_MULTIPLIER] = 1.0
     state[_S_PREVIOUS_ANGLE] = math.nan
-    state[_S_PREVIOUS_PRESSURE] = math.nan
-    state[_S_PREVIOUS_PUMP_PRESSURE] = math.nan
     state[_S_GAIN_RAISING] = 1.0
     state[_S_GAIN_LOWERING] = 1.0
     return state

@@ -18,15 +18,16 @@ import numpy as np
 import pytest
 
 from fmus.common.boom_geometry import BoomGeometry, cylinder_length_from_angle, length_rate_per_angle
-from fmus.common.oil_properties import effective_bulk_modulus
+from fmus.common.oil_properties import AIR_VOLUME_FRACTION, effective_bulk_modulus
 from fmus.controller.flow_gain_estimation import (
     FLOW_GAIN_BOUNDS,
     FLOW_GAIN_RATE_LIMIT,
+    MINIMUM_DELIVERED_ANGLE,
     MINIMUM_DELIVERED_SPEED,
     FlowGainEstimator,
     measured_flow_gain,
 )
-from fmus.controller.reference_pressure import RigidBoomModel
+from fmus.controller.reference_pressure import RigidBoomModel, compressibility_speed
 from fmus.controller.rig_constants import (
     DISPLACEMENT_PER_RADIAN,
     EXTERNAL_LEAKAGE_COEFFICIENT,
@@ -53,46 +54,88 @@ def position(angle):
 
 
 # ---------------------------------------------------------------------------------------------------------
-def test_the_reading_is_the_balance_solved_for_the_gain():
-    """A pump of gain 0.9 driving the piston and compressing the oil: the reading is 0.9 to rounding."""
-    motor_speed, leakage_speed, compression_speed = 250.0, 1.1, 6.0
-    piston_speed = 0.9 * (motor_speed - leakage_speed) - compression_speed
-    piston_velocity = piston_speed * DISPLACEMENT_PER_RADIAN / PISTON_AREA
-    reading = measured_flow_gain(piston_velocity, compression_speed, motor_speed, leakage_speed)
-    assert reading == pytest.approx(0.9, rel=1e-12)
-    lowering = measured_flow_gain(-piston_velocity, -compression_speed, -motor_speed, -leakage_speed)
-    assert lowering == pytest.approx(0.9, rel=1e-12)
+def test_the_reading_is_the_least_squares_balance_of_a_worked_case():
+    """Two points (D, phi, y) = (100, 1, 88) and (200, -1, 182) rad of y = g D - s phi with g = 0.9, s = 2:
+    sums 50000, -100, 2, 45200, -94; determinant 90000; g = (45200 * 2 - 100 * 94) / 90000 = 0.9."""
+    assert measured_flow_gain(50000.0, -100.0, 2.0, 45200.0, -94.0) == pytest.approx(0.9, rel=1e-15)
 
 
-def test_no_reading_below_the_identifiable_speed():
-    """At rest and while settling (|omega_act - omega_L| < 50 rad/s) there is no reading, and g holds."""
-    just_below = MINIMUM_DELIVERED_SPEED * (1.0 - 1e-9)
-    assert math.isnan(measured_flow_gain(0.01, 0.0, just_below + 1.1, 1.1))
-    assert math.isnan(measured_flow_gain(0.01, 0.0, math.nan, 1.1))
+def test_collinear_points_fall_back_to_the_assumed_compliance():
+    """phi = 0.01 D (the compression rises with the delivered angle: g and s cannot be told apart) and
+    y = 0.9 D - 0.01 D: the reading is g with s = 1, (sum D y + sum D phi) / sum D^2 = 0.9; phi = 0: y/D."""
+    delivered = np.array([30.0, 60.0, 90.0])
+    phi = 0.01 * delivered
+    y = 0.9 * delivered - phi
+    sums = (delivered @ delivered, delivered @ phi, phi @ phi, delivered @ y, phi @ y)
+    assert measured_flow_gain(*sums) == pytest.approx(0.9, rel=1e-12)
+    assert measured_flow_gain(delivered @ delivered, 0.0, 0.0, 0.9 * delivered @ delivered, 0.0) == 0.9
+    assert math.isnan(measured_flow_gain(0.0, 0.0, 0.0, 0.0, 0.0))
+
+
+def _pump_samples(gain, speed, samples):
+    """(delivered speed, position, p_A) of an ideal pump of ``gain`` at ``speed`` [rad/s] from x = 0.2 m
+    into a chamber at a steady 70 bar."""
+    for k in range(samples):
+        position = 0.2 + gain * speed * SAMPLE_TIME * k * DISPLACEMENT_PER_RADIAN / PISTON_AREA
+        yield speed, position, 70e5
+
+
+def test_no_reading_before_the_window_has_delivered_the_minimum_angle():
+    """At 200 rad/s the window delivers MINIMUM_DELIVERED_ANGLE = 20 rad in 100 samples: g holds until
+    then and learns from the next sample on; at rest (below 50 rad/s) no window opens."""
     estimator = FlowGainEstimator(SAMPLE_TIME)
-    assert estimator.learn(0.01, 0.0, just_below + 1.1, 1.1) == 1.0
-    assert (estimator.raising, estimator.lowering) == (1.0, 1.0)
+    samples = round(MINIMUM_DELIVERED_ANGLE / (200.0 * SAMPLE_TIME))
+    gains = [estimator.learn(SAMPLE_TIME, True, *sample, 70e5) for sample in _pump_samples(0.9, 200.0, 103)]
+    assert gains[: samples + 1] == [1.0] * (samples + 1)
+    assert gains[samples + 1] < 1.0
+    resting = FlowGainEstimator(SAMPLE_TIME)
+    speed = MINIMUM_DELIVERED_SPEED * (1.0 - 1e-9)
+    assert all(math.isnan(resting.learn(SAMPLE_TIME, True, *s, 70e5)) for s in _pump_samples(0.9, speed, 600))
+    assert math.isnan(estimator.learn(SAMPLE_TIME, False, 200.0, 0.3, 70e5, 70e5))  # POCVs shut: no window
 
 
 def test_each_direction_learns_only_its_own_gain():
     estimator = FlowGainEstimator(SAMPLE_TIME, time_constant=1e-12)  # no lag: one sample is the reading
-    up = 0.95 * 200.0 * DISPLACEMENT_PER_RADIAN / PISTON_AREA
-    assert estimator.learn(up, 0.0, 200.0, 0.0) == pytest.approx(1.0 - FLOW_GAIN_RATE_LIMIT * SAMPLE_TIME)
-    assert estimator.lowering == 1.0
-    estimator.learn(-1.05 * up / 0.95, 0.0, -200.0, 0.0)
-    assert estimator.lowering == pytest.approx(1.0 + FLOW_GAIN_RATE_LIMIT * SAMPLE_TIME)
+    for sample in _pump_samples(0.95, 200.0, 600):
+        estimator.learn(SAMPLE_TIME, True, *sample, 70e5)
+    assert estimator.raising == pytest.approx(0.95, rel=1e-9) and estimator.lowering == 1.0
+    for sample in _pump_samples(1.05, -200.0, 600):
+        estimator.learn(SAMPLE_TIME, True, *sample, 70e5)
+    assert estimator.lowering == pytest.approx(1.05, rel=1e-9) and estimator.raising == pytest.approx(0.95)
     assert estimator.gain(1.0) == estimator.raising and estimator.gain(-1.0) == estimator.lowering
+
+
+def test_the_reading_does_not_take_the_compression_from_the_assumed_air():
+    """A chamber 1.8 times as compliant as the assumed one (about 2 % air against 0.9 %) whose pressure
+    swings by 10 bar at 3 Hz: the window's reading finds the pump's 0.9 to 1e-6, where the assumed
+    compliance alone is 1 % off."""
+    dead, line, air = RigidBoomModel().volumes()
+    samples = []
+    for k in range(600):
+        delivered_angle = 200.0 * SAMPLE_TIME * k
+        pressure = 70e5 + 10e5 * math.sin(2.0 * math.pi * 3.0 * SAMPLE_TIME * k)
+        position = 0.2
+        for _ in range(20):  # x from the balance, with the compliance at x (a fixed point)
+            phi = compressibility_speed(dead, line, air, position, 0.5 * (70e5 + pressure), pressure - 70e5)
+            position = 0.2 + (0.9 * delivered_angle - 1.8 * phi) * DISPLACEMENT_PER_RADIAN / PISTON_AREA
+        samples.append((200.0, position, pressure, phi, delivered_angle))
+    estimator = FlowGainEstimator(SAMPLE_TIME, time_constant=1e-12)
+    gains = [estimator.learn(SAMPLE_TIME, True, *sample[:3], sample[2]) for sample in samples]
+    assert gains[-1] == pytest.approx(0.9, rel=1e-6)
+    _, position, _, phi, delivered_angle = samples[-1]
+    alone = ((position - 0.2) * PISTON_AREA / DISPLACEMENT_PER_RADIAN + phi) / delivered_angle
+    assert abs(alone / 0.9 - 1.0) > 0.01
 
 
 def test_rate_limit_and_bounds():
     """A reading of 0.1 (a sensor glitch): g moves by the rate limit per sample, and never below the bound."""
     estimator = FlowGainEstimator(SAMPLE_TIME, time_constant=1e-12)
-    glitch = 0.1 * 200.0 * DISPLACEMENT_PER_RADIAN / PISTON_AREA
-    gains = [estimator.learn(glitch, 0.0, 200.0, 0.0) for _ in range(400)]
-    steps = -np.diff([1.0, *gains])
+    gains = [estimator.learn(SAMPLE_TIME, True, *s, 70e5) for s in _pump_samples(0.1, 200.0, 400)]
+    moving = np.array(gains[101:])  # from the first reading on
+    steps = -np.diff([1.0, *moving])
     largest = FLOW_GAIN_RATE_LIMIT * SAMPLE_TIME
-    assert steps[:249] == pytest.approx(largest, rel=1e-9)  # 0.25 of gain at 1e-3 a sample
-    assert gains[-1] == FLOW_GAIN_BOUNDS[0] and min(gains) == FLOW_GAIN_BOUNDS[0]
+    assert steps[:124] == pytest.approx(largest, rel=1e-9)  # 0.25 of gain at 2e-3 a sample
+    assert moving[-1] == FLOW_GAIN_BOUNDS[0] and min(gains) == FLOW_GAIN_BOUNDS[0]
 
 
 def test_bad_bounds_and_rates_are_refused_by_name():
@@ -111,7 +154,7 @@ def _leak_flow(pressure):
     return EXTERNAL_LEAKAGE_COEFFICIENT * (pressure - P_B) + INTERNAL_LEAKAGE_COEFFICIENT * (pressure - P_B)
 
 
-def _plant_rate(state, speed, model):
+def _plant_rate(state, speed, model, air):
     angle, velocity, pressure = state
     arm = lever(angle)
     torque = (pressure * PISTON_AREA - P_B * ROD_SIDE_AREA) * arm
@@ -119,16 +162,17 @@ def _plant_rate(state, speed, model):
     volume = PISTON_AREA * position(angle) + model.a_side_dead_volume + model.pump_line_volume
     gain = RAISING_GAIN if speed > 0.0 else LOWERING_GAIN
     delivered = gain * DISPLACEMENT_PER_RADIAN * speed - _leak_flow(pressure)
-    pressure_rate = bulk_modulus(pressure) / volume * (delivered - PISTON_AREA * arm * velocity)
+    stiffness = bulk_modulus(pressure, air_volume_fraction=air) / volume
+    pressure_rate = stiffness * (delivered - PISTON_AREA * arm * velocity)
     return (velocity, acceleration, pressure_rate)
 
 
-def _rk4(state, speed, model, step, count):
+def _rk4(state, speed, model, step, count, air):
     for _ in range(count):
-        k1 = _plant_rate(state, speed, model)
-        k2 = _plant_rate([s + 0.5 * step * k for s, k in zip(state, k1, strict=True)], speed, model)
-        k3 = _plant_rate([s + 0.5 * step * k for s, k in zip(state, k2, strict=True)], speed, model)
-        k4 = _plant_rate([s + step * k for s, k in zip(state, k3, strict=True)], speed, model)
+        k1 = _plant_rate(state, speed, model, air)
+        k2 = _plant_rate([s + 0.5 * step * k for s, k in zip(state, k1, strict=True)], speed, model, air)
+        k3 = _plant_rate([s + 0.5 * step * k for s, k in zip(state, k2, strict=True)], speed, model, air)
+        k4 = _plant_rate([s + step * k for s, k in zip(state, k3, strict=True)], speed, model, air)
         state = [
             s + step / 6.0 * (a + 2 * b + 2 * c + d)
             for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True)
@@ -136,7 +180,7 @@ def _rk4(state, speed, model, step, count):
     return state
 
 
-def _track(estimate: bool):
+def _track(estimate: bool, air: float = AIR_VOLUME_FRACTION):
     """The 1000 rpm benchmark's move up, static period (no hold requested: the plant has no POCVs) and move
     down on the plant: (errors [m], commands, measurements, the state saved once g_raise is below 0.98 (None
     without the estimate), the settings)."""
@@ -170,7 +214,7 @@ def _track(estimate: bool):
         commands_run.append(commands)
         errors.append(commands.cylinder_position_reference - position(state[0]))
         speed = commands.motor_speed_reference  # the ideal motor: measured = commanded, held over the sample
-        state = _rk4(state, speed, plant, 2.5e-4, 4)
+        state = _rk4(state, speed, plant, 2.5e-4, 4, air)
     return np.abs(np.array(errors)), commands_run, measurements_run, saved, settings
 
 
@@ -217,3 +261,15 @@ def test_a_state_saved_while_learning_continues_bit_for_bit(learning_run):
     assert 0.98 > commands[first - 1].estimated_flow_gain_raising > 0.95  # learning
     again = [restored.step(m) for m in measurements[first:]]
     assert again == commands[first:]
+
+
+def test_the_estimates_do_not_depend_on_the_air_in_the_oil():
+    """The same run on the plant with 0.5 % and with 2 % air (the rig-spread's corners; the controller assumes
+    0.9 %): g_raise (held since the move up) and g_lower at the end of the run agree within 0.3 % and are
+    the plant's 0.9 and 1.1 within 0.5 %."""
+    last = [_track(True, air)[1][-1] for air in (0.005, 0.02)]
+    for name in ("estimated_flow_gain_raising", "estimated_flow_gain_lowering"):
+        ends = [getattr(commands, name) for commands in last]
+        assert ends[0] == pytest.approx(ends[1], rel=3e-3)  # measured: 0.896 and 0.898 raising
+        plant_gain = RAISING_GAIN if name.endswith("raising") else LOWERING_GAIN
+        assert ends == pytest.approx([plant_gain, plant_gain], rel=5e-3)
