@@ -24,9 +24,9 @@ Every pressure follows dp_i/dt = N_i / C_i(p_i) with the net inflow N_i and the 
 commanded open (appendix I: a fast first-order lag).
 
 In the valve-controlled crane (``parameters[LINE_SUPPLY]`` = VALVE_CONTROLLED) a proportional directional
-valve from a constant-pressure supply takes the pump's place between the lines and the accumulator
-(proportional_valve.py), and the orifice, the pump circuit's charge path, is left out; every other branch
-is the same.
+valve from a constant-pressure or load-sensing supply takes the pump's place between the lines and the
+accumulator (proportional_valve.py, load_sensing.py), and the orifice, the pump circuit's charge path, is
+left out; every other branch is the same.
 """
 
 from __future__ import annotations

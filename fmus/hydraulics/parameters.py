@@ -468,6 +468,11 @@ PUMP_CONTROLLED = 0.0
 VALVE_CONTROLLED = 1.0
 """``line_supply``: a proportional directional valve from a constant-pressure supply drives the lines
 (proportional_valve.py)."""
+CONSTANT_PRESSURE_SUPPLY = 0.0
+"""``supply_mode``: the valve's supply pump holds p_S = ``supply_pressure`` (proportional_valve.py)."""
+LOAD_SENSING_SUPPLY = 1.0
+"""``supply_mode``: the valve's supply pump holds the load pressure plus a margin, at most ``supply_pressure``
+(load_sensing.py)."""
 
 _MAXIMUM_DEMAND_FLOW = 1.6e-6 * 3000.0 * _RPM  # [m^3/s] K_V omega_max: 30 l/min
 _RATED_EDGE_PRESSURE_DROP = 35.0 * _BAR  # [Pa] a proportional valve's rated drop per metering edge
@@ -488,7 +493,8 @@ VALVE_CONTROL_PARAMETERS: tuple[ParameterSpec, ...] = (
         "Pa",
         10.0 * _BAR,
         350.0 * _BAR,
-        "p_S: pressure the pressure-compensated supply pump holds (highest p_A: 103 bar in the benchmark)",
+        "p_S: pressure the pressure-compensated supply pump holds (highest p_A: 103 bar in the benchmark); "
+        "with load sensing its pressure cut-off, the highest p_S the compensator allows",
         "assumed, see docs/valve-control.md",
     ),
     ParameterSpec(
@@ -517,6 +523,35 @@ VALVE_CONTROL_PARAMETERS: tuple[ParameterSpec, ...] = (
         1000.0,
         "omega_S: constant speed of the supply pump (the rig's pump at 3000 rpm delivers every demand)",
         "assumed, see docs/valve-control.md",
+    ),
+    ParameterSpec(
+        "supply_mode",
+        CONSTANT_PRESSURE_SUPPLY,
+        "1",
+        CONSTANT_PRESSURE_SUPPLY,
+        LOAD_SENSING_SUPPLY,
+        "0: the supply holds supply_pressure; 1: load sensing, the load pressure plus the margin",
+        "the crane to compare, see docs/valve-control.md",
+    ),
+    ParameterSpec(
+        "load_sensing_margin",
+        20.0 * _BAR,
+        "Pa",
+        5.0 * _BAR,
+        50.0 * _BAR,
+        "dp_LS: how far the load-sensing supply holds p_S above the load pressure, and above the tank at "
+        "rest (its standby)",
+        "assumed within 13.8-34.5 bar, the load-sense adjuster's range of Oilgear's XD5 pump (service "
+        "manual 910003, 2021); 17 bar in Goodheart-Willcox, Hydraulic Systems for Mobile Equipment, ch. 18",
+    ),
+    ParameterSpec(
+        "load_sensing_time_constant",
+        0.05,
+        "s",
+        0.005,
+        1.0,
+        "tau_LS: first-order lag of p_S behind its set point (compensator spool and swash-plate servo)",
+        "assumed: tens of ms, a small axial piston pump's stroking time; slower than the speed drive",
     ),
 )
 """The parameters of the valve-controlled crane (fmus/valve_hydraulics): the parameter array holds
@@ -591,6 +626,9 @@ SUPPLY_PRESSURE = _INDEX["supply_pressure"]
 PROPORTIONAL_VALVE_FLOW_COEFFICIENT = _INDEX["proportional_valve_flow_coefficient"]
 PROPORTIONAL_VALVE_AREA_RATIO = _INDEX["proportional_valve_area_ratio"]
 SUPPLY_PUMP_SPEED = _INDEX["supply_pump_speed"]
+SUPPLY_MODE = _INDEX["supply_mode"]
+LOAD_SENSING_MARGIN = _INDEX["load_sensing_margin"]
+LOAD_SENSING_TIME_CONSTANT = _INDEX["load_sensing_time_constant"]
 
 
 def default_parameters() -> dict[str, float]:
@@ -619,6 +657,10 @@ def parameter_array(overrides: dict[str, float] | None = None) -> np.ndarray:
     _check_combinations(values)
     if values["line_supply"] not in (PUMP_CONTROLLED, VALVE_CONTROLLED):
         raise ValueError(f"line_supply = {values['line_supply']!r} must be 0 (pump) or 1 (valve)")
+    if values["supply_mode"] not in (CONSTANT_PRESSURE_SUPPLY, LOAD_SENSING_SUPPLY):
+        raise ValueError(
+            f"supply_mode = {values['supply_mode']!r} must be 0 (constant pressure) or 1 (load sensing)"
+        )
     return np.array([values[spec.name] for spec in _ALL_PARAMETERS], dtype=np.float64)
 
 

@@ -14,7 +14,8 @@ with the critical-centre spool's opening u in [-1, 1], the edges as the sqrt ori
 the same laminar resistance in series), K_v,B = r K_v,A (r matched to A_r / A_p) and a check valve in the
 P port (no flow back into the supply). The supply is a pressure-compensated pump that holds p_S and draws
 what the P edges pass from the tank (the accumulator node, so that the circuit stays closed and its oil is
-conserved as in the rig).
+conserved as in the rig). p_S is ``parameters[SUPPLY_PRESSURE]``: constant (``supply_mode`` 0), or with a
+load-sensing supply the pressure its compensator has reached, held over a step (load_sensing.py).
 
 **From the controller's speed reference to the spool.** The crane's controller commands a motor speed
 omega_ref; the flow it stands for is the pump's displacement flow Q_d = K_V eta_p omega, with omega the

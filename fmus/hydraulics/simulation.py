@@ -12,6 +12,8 @@ The model state is one float64 array (``STATE_SIZE`` values):
     13-27  the energy audit's integrals (energy_audit.py; the last, the proportional valve's, stays 0 in the
            pump-controlled crane)
     28     the piston position [m] where the last step left it, x_k + xdot_k h (for the stored energy)
+    29     the valve-controlled crane's supply pressure p_S [Pa] over the coming step (its load-sensing
+           supply's state, load_sensing.py; ``supply_pressure`` with a constant-pressure supply)
 
 plus, with an input delay, the history of the speed reference. Inputs are held over a communication step
 (the speed reference and the POCV command), and the piston moves with its input velocity:
@@ -26,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from . import circuit, energy, energy_audit
+from . import circuit, energy, energy_audit, load_sensing
 from .chambers import cylinder_force
 from .circuit import STATE_COUNT
 from .energy import ENERGY_COUNT, powers
@@ -36,10 +38,13 @@ from .motor import MAXIMUM_SEGMENTS, SEGMENT_COLUMNS, motor_state_at, plan_motor
 from .parameters import (
     CYLINDER_STROKE,
     LINE_SUPPLY,
+    LOAD_SENSING_SUPPLY,
     MOTOR_INPUT_DELAY,
     MOTOR_SPEED_LIMIT,
     PARAMETERS,
     PUMP_CONTROLLED,
+    SUPPLY_MODE,
+    SUPPLY_PRESSURE,
     VALVE_CONTROLLED,
     parameter_array,
 )
@@ -61,7 +66,8 @@ MOTOR_SPEED = STATE_COUNT + ENERGY_COUNT
 MOTOR_ACCELERATION = MOTOR_SPEED + 1
 AUDIT_OFFSET = MOTOR_ACCELERATION + 1
 PISTON_POSITION = AUDIT_OFFSET + AUDIT_COUNT
-STATE_SIZE = PISTON_POSITION + 1
+SUPPLY_PRESSURE_NOW = PISTON_POSITION + 1
+STATE_SIZE = SUPPLY_PRESSURE_NOW + 1
 
 POSITION_MARGIN = 0.005
 """[m] the piston position may leave [0, L_c] by this much (end-stop contact in the mechanics)."""
@@ -167,8 +173,10 @@ def advance_kernel(
 ):
     """One communication step of the whole model; returns 0, or 1 (integrator) or 2 (motor) on failure.
 
-    On failure ``state`` is unchanged.
+    On failure ``state`` is unchanged. With a load-sensing supply the step's kernels see the supply pressure
+    of the state (a copy of the parameters holds it as ``supply_pressure``), which then follows its lag.
     """
+    step_parameters = kernel_parameters(state, parameters)
     end = step_start + step_size
     count = plan_motor_motion(
         state[MOTOR_SPEED],
@@ -198,7 +206,7 @@ def advance_kernel(
         position,
         velocity,
         command,
-        parameters,
+        step_parameters,
         workspace,
     )
     statistics[0] = substeps
@@ -210,8 +218,41 @@ def advance_kernel(
     state[MOTOR_ACCELERATION] = acceleration
     audit[energy_audit.SWEPT_COMPRESSION] += jump
     state[PISTON_POSITION] = position + velocity * step_size
-    write_outputs(state, parameters, outputs)
+    if _has_load_sensing_supply(parameters):
+        set_point = load_sensing.supply_set_point(y, speed, step_parameters, parameters[SUPPLY_PRESSURE])
+        state[SUPPLY_PRESSURE_NOW] = load_sensing.lagged_supply_pressure(
+            state[SUPPLY_PRESSURE_NOW], set_point, step_size, parameters
+        )
+        step_parameters[SUPPLY_PRESSURE] = state[SUPPLY_PRESSURE_NOW]
+    write_outputs(state, step_parameters, outputs)
     return 0
+
+
+@njit(cache=True)
+def _has_load_sensing_supply(parameters) -> bool:
+    return parameters[LINE_SUPPLY] == VALVE_CONTROLLED and parameters[SUPPLY_MODE] == LOAD_SENSING_SUPPLY
+
+
+@njit(cache=True)
+def kernel_parameters(state, parameters):
+    """The parameters the circuit's kernels see over a step: ``parameters`` itself, or with a load-sensing
+    supply a copy whose ``supply_pressure`` is the state's p_S."""
+    if not _has_load_sensing_supply(parameters):
+        return parameters
+    step_parameters = parameters.copy()
+    step_parameters[SUPPLY_PRESSURE] = state[SUPPLY_PRESSURE_NOW]
+    return step_parameters
+
+
+@njit(cache=True)
+def settled_supply_pressure(state, parameters) -> float:
+    """[Pa] p_S at the start: ``supply_pressure`` with a constant-pressure supply, the load-sensing supply's
+    set point at the start state otherwise (the spool's opening taken at the cut-off pressure; at rest, with
+    no demand, the standby p_T + dp_LS)."""
+    cut_off = parameters[SUPPLY_PRESSURE]
+    if not _has_load_sensing_supply(parameters):
+        return cut_off
+    return load_sensing.supply_set_point(state[:STATE_COUNT], state[MOTOR_SPEED], parameters, cut_off)
 
 
 @dataclass
@@ -295,7 +336,8 @@ class HydraulicsModel:
         self._position_range = ranges["cylinder_position"]
         self._change_times = np.zeros(2)
         self._change_references = np.zeros(2)
-        write_outputs(self.state, self.parameters, self.outputs)
+        self.state[SUPPLY_PRESSURE_NOW] = settled_supply_pressure(self.state, self.parameters)
+        write_outputs(self.state, kernel_parameters(self.state, self.parameters), self.outputs)
 
     # ------------------------------------------------------------------------------------------------
     def _check_initial_state(self) -> None:
@@ -468,10 +510,16 @@ class ValveHydraulicsModel(HydraulicsModel):
     """The valve-controlled crane's hydraulics (proportional_valve.py, docs/valve-control.md): the same
     circuit, inputs and outputs, with a proportional valve from a constant-pressure supply in the pump's
     place; the speed reference stands for the flow demand K_V eta_p omega. Its further outputs are
-    VALVE_OUTPUT_NAMES' last three."""
+    VALVE_OUTPUT_NAMES' last three. ``supply_mode`` chooses the supply: constant pressure (the default) or
+    load sensing (load_sensing.py)."""
 
     line_supply = VALVE_CONTROLLED
     output_names = VALVE_OUTPUT_NAMES
+
+    @property
+    def supply_pressure(self) -> float:
+        """[Pa] the supply pressure p_S over the coming step (gauge)."""
+        return float(self.state[SUPPLY_PRESSURE_NOW])
 
 
 def parameter_names() -> tuple[str, ...]:

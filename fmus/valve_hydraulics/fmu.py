@@ -11,11 +11,12 @@ from .fmu_variables import MODEL_PARAMETER_NAMES, VARIABLES
 
 
 class CraneValveHydraulics(CraneHydraulics, CraneFmu):
-    """Proportional directional valve, constant-pressure supply and the rig's circuit."""
+    """Proportional directional valve, constant-pressure or load-sensing supply and the rig's circuit."""
 
     description = (
         "Valve-controlled hydraulics for the crane test rig: a proportional directional valve fed at "
-        "constant pressure in the place of the pump, the rig's POCVs, valves, accumulator and cylinder"
+        "constant pressure or by load sensing (supply_mode) in the place of the pump, the rig's POCVs, "
+        "valves, accumulator and cylinder"
     )
     variables = VARIABLES
     model_class = ValveHydraulicsModel

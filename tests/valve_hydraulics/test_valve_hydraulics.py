@@ -99,11 +99,12 @@ def test_the_opening_goes_to_zero_with_the_demand_whatever_the_pressures(line_A)
         assert abs(opening) < 1e-5
 
 
-def standby_power(tank: float) -> float:
-    """[W] the supply's electrical power delivering no flow, written out from the docstrings' equations."""
+def standby_power(tank: float, supply: float = SUPPLY) -> float:
+    """[W] the supply's electrical power delivering no flow at the supply pressure [Pa], written out from
+    the docstrings' equations."""
     p = value
 
-    rise = SUPPLY - tank
+    rise = supply - tank
     speed = p("supply_pump_speed")
     multiplier = p("pump_leakage_multiplier")
     leakage = (
