@@ -17,6 +17,10 @@ A sweep file (TOML, see docs/sweep.md) names a scenario and the values to run it
     seed = 1
     "hydraulics.pump_leakage_multiplier" = { uniform = [1.0, 6.35] }
 
+    [one_at_a_time]                       # and/or a base point, then each name changed alone
+    base = { "hydraulics.motor_friction_torque" = 0.05 }
+    "hydraulics.motor_friction_torque" = [0.025, 0.1]
+
     [plot]                                # optional: the axes of sweep.png
     x = "hydraulics.pump_leakage_multiplier"
     group = "controller.position_controller"
@@ -63,7 +67,17 @@ from master.sweep import (
 )
 
 SWEEP_FOLDER: Traversable = SCENARIO_FOLDER / "sweeps"  # package data, beside the scenarios
-KNOWN_KEYS = {"description", "scenario", "stop_time", "parameters", "grid", "sample", "plot", "fmu"}
+KNOWN_KEYS = {
+    "description",
+    "scenario",
+    "stop_time",
+    "parameters",
+    "grid",
+    "sample",
+    "one_at_a_time",
+    "plot",
+    "fmu",
+}
 FIGURES = (*METRIC_LABELS, *SWEEP_FIELDS, *ENERGY_FIELDS, *RUN_FIGURES)
 MAX_GROUPS = 10  # sweep.png draws one line per value of its group parameter, up to this many by default
 PLOTTED = (
@@ -198,7 +212,7 @@ def load_sweep(given: str | Path, system: str | Path | None = None) -> CraneSwee
     replacements = _replacements(content.get("fmu", {}), file)
     variables = settable_variables(system_file, replacements)
     fixed = normalise_values(fixed, variables, "[parameters]", file)
-    where = {name: ("[grid]" if name in content.get("grid", {}) else "[sample]") for name in space.names}
+    where = space.tables
     points = [
         {
             name: normalise_values({name: value}, variables, where[name], file)[name]

@@ -1,7 +1,8 @@
 """The parameter space of a sweep, and its names and values checked against the system's FMUs.
 
-:func:`parameter_space` reads a sweep file's ``[grid]`` (every combination) and ``[sample]`` (a seeded
-random sample) tables; :func:`settable_variables` and :func:`normalise_values` check the names and values
+:func:`parameter_space` reads a sweep file's ``[grid]`` (every combination), ``[sample]`` (a seeded
+random sample) and ``[one_at_a_time]`` (a base point, then each name changed alone) tables;
+:func:`settable_variables` and :func:`normalise_values` check the names and values
 against the model descriptions of a system file's FMUs without loading any FMU.
 """
 
@@ -23,6 +24,9 @@ from master.slave import VariableInfo
 
 DISTRIBUTIONS = ("uniform", "log_uniform", "integers", "choice")
 SAMPLE_KEYS = ("count", "seed")
+BASE_KEY = "base"
+"""The key of ``[one_at_a_time]``'s base point."""
+SPACE_TABLES = ("grid", "sample", "one_at_a_time")
 
 
 @dataclass(frozen=True)
@@ -31,6 +35,8 @@ class ParameterSpace:
 
     names: list[str]
     points: list[dict[str, Value]]
+    tables: dict[str, str]
+    """Each swept name's table: "[grid]", "[sample]" or "[one_at_a_time]"."""
 
 
 def _is_scalar(value: object) -> bool:
@@ -150,17 +156,83 @@ def sample_points(sample: Mapping[str, Any], file: str) -> list[dict[str, Value]
     ]
 
 
+def one_at_a_time_points(table: Mapping[str, Any], file: str) -> list[dict[str, Value]]:
+    """The base point of ``[one_at_a_time]``, then for each name in file order each of its values with every
+    other name at its base value (a one-at-a-time design: 1 + the number of values in all)."""
+    if not isinstance(table, Mapping):
+        raise MasterError("[one_at_a_time] must be a table", file=file)
+    base = table.get(BASE_KEY)
+    if not isinstance(base, Mapping) or not base:
+        raise MasterError(
+            f"[one_at_a_time]: the key {BASE_KEY!r} is missing or empty (give the base point, "
+            f'{BASE_KEY} = {{ "component.variable" = value, ... }}, that each name is changed from)',
+            file=file,
+        )
+    changes = {name: values for name, values in table.items() if name != BASE_KEY}
+    if not changes:
+        raise MasterError("[one_at_a_time] is empty: give at least one name = [values]", file=file)
+    for name, value in base.items():
+        _check_name(name, f"[one_at_a_time] {BASE_KEY}", file)
+        if not _is_scalar(value):
+            raise MasterError(
+                f"[one_at_a_time] {BASE_KEY} {name!r}: {value!r} is not a number, a Boolean or a string",
+                file=file,
+            )
+    missing = [name for name in changes if name not in base]
+    if missing:
+        raise MasterError(
+            f"[one_at_a_time] {', '.join(missing)}: no base value (give it in {BASE_KEY})", file=file
+        )
+    unchanged = [name for name in base if name not in changes]
+    if unchanged:
+        raise MasterError(
+            f"[one_at_a_time] {BASE_KEY} {', '.join(unchanged)}: has no values to change to (a fixed "
+            "value belongs in [parameters])",
+            file=file,
+        )
+    points = [dict(base)]
+    for name, values in changes.items():
+        _check_name(name, "[one_at_a_time]", file)
+        if not isinstance(values, list) or not values:
+            raise MasterError(
+                f"[one_at_a_time] {name!r}: expected a non-empty list of values, not {values!r}", file=file
+            )
+        for value in values:
+            if not _is_scalar(value):
+                raise MasterError(
+                    f"[one_at_a_time] {name!r}: {value!r} is not a number, a Boolean or a string", file=file
+                )
+        seen = [repr(value) for value in values]
+        if len(set(seen)) != len(seen) or repr(base[name]) in seen:
+            raise MasterError(
+                f"[one_at_a_time] {name!r}: a value appears twice in {values!r} or is the base value "
+                f"{base[name]!r} (the base point is run once)",
+                file=file,
+            )
+        points += [{**base, name: value} for value in values]
+    return points
+
+
 def parameter_space(content: Mapping[str, Any], file: str) -> ParameterSpace:
-    """The points of a sweep file's ``[grid]`` and ``[sample]``; with both, each grid point x each sample."""
-    if "grid" not in content and "sample" not in content:
-        raise MasterError("the sweep has neither a [grid] nor a [sample] table: nothing to run", file=file)
-    grid = grid_points(content["grid"], file) if "grid" in content else [{}]
-    sample = sample_points(content["sample"], file) if "sample" in content else [{}]
-    both = set(grid[0]) & set(sample[0])
-    if both:
-        raise MasterError(f"{', '.join(sorted(both))}: both in [grid] and in [sample]", file=file)
-    points = [{**grid_point, **sample_point} for grid_point in grid for sample_point in sample]
-    return ParameterSpace(names=[*grid[0], *sample[0]], points=points)
+    """The points of a sweep file's ``[grid]``, ``[sample]`` and ``[one_at_a_time]``; with more than one,
+    every combination of their points (each grid point x each sample x each one-at-a-time point)."""
+    if not any(table in content for table in SPACE_TABLES):
+        raise MasterError(
+            "the sweep has none of the tables [grid], [sample], [one_at_a_time]: nothing to run", file=file
+        )
+    readers = {"grid": grid_points, "sample": sample_points, "one_at_a_time": one_at_a_time_points}
+    parts = {table: readers[table](content[table], file) for table in SPACE_TABLES if table in content}
+    tables: dict[str, str] = {}
+    for table, points in parts.items():
+        for name in points[0]:
+            if name in tables:
+                raise MasterError(f"{name}: both in {tables[name]} and in [{table}]", file=file)
+            tables[name] = f"[{table}]"
+    points = [
+        {name: value for point in combination for name, value in point.items()}
+        for combination in itertools.product(*parts.values())
+    ]
+    return ParameterSpace(names=list(tables), points=points, tables=tables)
 
 
 def settable_variables(

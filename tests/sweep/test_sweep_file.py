@@ -106,6 +106,33 @@ seed = 11
     assert [run.values for run in other.runs] != [run.values for run in first.runs]
 
 
+def test_one_at_a_time_runs_the_base_then_each_name_changed_alone_crossed_with_the_grid(
+    crane_system, write_sweep
+):
+    text = f"""
+scenario = "position-1000rpm-p"
+[grid]
+"{CONTROLLER}" = [0, 3]
+[one_at_a_time]
+base = {{ "{LEAKAGE}" = 1.0, "controller.velocity_feedforward" = true }}
+"{LEAKAGE}" = [0.5, 2.0]
+"controller.velocity_feedforward" = [false]
+"""
+    sweep = load_sweep(write_sweep(text), system=crane_system)
+    assert sweep.names == [CONTROLLER, LEAKAGE, "controller.velocity_feedforward"]
+    design = [
+        (1.0, True),  # the base point
+        (0.5, True),
+        (2.0, True),
+        (1.0, False),
+    ]
+    assert [
+        (run.values[CONTROLLER], run.values[LEAKAGE], run.values["controller.velocity_feedforward"])
+        for run in sweep.runs
+    ] == [(controller, *point) for controller in (0, 3) for point in design]
+    assert len({run.run_id for run in sweep.runs}) == 8
+
+
 GOOD_GRID = f'[grid]\n"{LEAKAGE}" = [1.0, 2.0]\n'
 
 
@@ -129,7 +156,7 @@ GOOD_GRID = f'[grid]\n"{LEAKAGE}" = [1.0, 2.0]\n'
             f"scenario = 'benchmark'\n[grid]\n'{LEAKAGE}' = []\n",
             f"[grid] '{LEAKAGE}': expected a non-empty list",
         ),
-        ("scenario = 'benchmark'\n", "neither a [grid] nor a [sample]"),
+        ("scenario = 'benchmark'\n", "none of the tables [grid], [sample], [one_at_a_time]"),
         ("scenario = 'benchmark'\nstop_time = -1\n" + GOOD_GRID, "stop_time = -1"),
         ("scenario = 'benchmark'\ngrids = 1\n" + GOOD_GRID, "unknown keys grids"),
         (
@@ -151,6 +178,40 @@ GOOD_GRID = f'[grid]\n"{LEAKAGE}" = [1.0, 2.0]\n'
             "uniform needs low < high",
         ),
         ("scenario = 'benchmark'\n[plot]\nx = 'controller.trajectory'\n" + GOOD_GRID, "[plot] x = "),
+        (f"scenario = 'benchmark'\n[one_at_a_time]\n'{LEAKAGE}' = [2.0]\n", "the key 'base' is missing"),
+        (
+            f"scenario = 'benchmark'\n[one_at_a_time]\nbase = {{ '{LEAKAGE}' = 1.0 }}\n",
+            "[one_at_a_time] is empty",
+        ),
+        (
+            f"scenario = 'benchmark'\n[one_at_a_time]\nbase = {{ '{CONTROLLER}' = 0 }}\n"
+            f"'{LEAKAGE}' = [2.0]\n",
+            f"[one_at_a_time] {LEAKAGE}: no base value",
+        ),
+        (
+            f"scenario = 'benchmark'\n[one_at_a_time]\nbase = {{ '{LEAKAGE}' = 1.0, '{CONTROLLER}' = 0 }}\n"
+            f"'{LEAKAGE}' = [2.0]\n",
+            f"[one_at_a_time] base {CONTROLLER}: has no values to change to",
+        ),
+        (
+            f"scenario = 'benchmark'\n[one_at_a_time]\nbase = {{ '{LEAKAGE}' = 1.0 }}\n"
+            f"'{LEAKAGE}' = [1.0, 2.0]\n",
+            "or is the base value 1.0",
+        ),
+        (
+            f"scenario = 'benchmark'\n[one_at_a_time]\nbase = {{ '{LEAKAGE}' = 1.0 }}\n'{LEAKAGE}' = 2.0\n",
+            f"[one_at_a_time] '{LEAKAGE}': expected a non-empty list",
+        ),
+        (
+            f"scenario = 'benchmark'\n[one_at_a_time]\nbase = {{ '{CONTROLLER}' = 1.5 }}\n"
+            f"'{CONTROLLER}' = [0]\n",
+            f"[one_at_a_time] '{CONTROLLER}': 1.5 is not a value",
+        ),
+        (
+            f"scenario = 'benchmark'\n[one_at_a_time]\nbase = {{ '{LEAKAGE}' = 1.0 }}\n'{LEAKAGE}' = [2.0]\n"
+            + GOOD_GRID,
+            f"{LEAKAGE}: both in [grid] and in [one_at_a_time]",
+        ),
     ],
 )
 def test_a_bad_sweep_file_is_an_error_naming_the_file_and_the_key(crane_system, write_sweep, text, expected):
