@@ -1,46 +1,56 @@
 """How far the energy comparison of docs/valve-control.md rests on the assumed loss parameters.
 
-``python -m crane_scenarios.energy_sensitivity [--out DIR] [--workers N]`` runs the benchmark with each
-crane (the pump-controlled rig and CraneValveHydraulics) at the defaults and with each assumed loss
-parameter of the drive and the pump (parameters.py, source "assumed") changed one at a time, in both cranes
-alike (the valve crane's supply pump and drive use the same models): a coefficient halved and doubled, an
-efficiency's loss 1 - eta halved and doubled (eta_c 0.985 and 0.94). The runs go to Dask through the
-sweep machinery of ``master.sweep`` (each run a child ``python -m master run``, skipped on a rerun when
-complete, ``DIR/sweep.csv`` their table). A sweep file's ``[grid]`` is every combination and its
-``[sample]`` a random draw, so the one-at-a-time design is written here.
+``python -m crane_scenarios.energy_sensitivity [--out DIR] [--workers N] [--system SSP]`` runs three sweep
+files on Dask (``crane_scenarios/scenarios/sweeps/energy-sensitivity-*.toml``, each a ``[one_at_a_time]``
+design, docs/sweep.md): the benchmark with each crane (the pump-controlled rig, the valve-controlled crane
+with its constant-pressure supply, and with its load-sensing supply) at the defaults and with each assumed
+loss parameter of the drive and the pump (parameters.py, source "assumed") halved and doubled one at a
+time, in the three cranes alike (the valve cranes' supply pump and drive use the same models); an
+efficiency has its loss 1 - eta halved and doubled. Each sweep writes ``DIR/CRANE/sweep.csv`` and skips its
+complete runs on a rerun.
 
 The regeneration share is the other choice the comparison rests on and is not a loss coefficient: the
 pump-controlled crane's net electrical energy without regeneration (``drive_regeneration_share`` = 0, a
 brake resistor) is its energy drawn, since the audit does not feed back into the motion (tests/hydraulics/
-test_energy_audit.py); every run gives both. Writes ``DIR/sensitivity.md`` (the table) and
-``DIR/energy-sensitivity.png`` (the tornado figure of the ratio valve / pump).
+test_energy_audit.py); every run gives both. Writes ``DIR/sensitivity.md`` (the table),
+``DIR/sensitivity.json`` and ``DIR/energy-sensitivity.png`` (the losses of each crane stacked, with its
+fed-back energy as a bar of its own, and the tornado of each valve crane's ratio to the pump crane).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from crane_scenarios.valve_comparison import add_crane_file_arguments, crane_files_found
+from crane_build.user_build import CRANE_SYSTEM, crane_build_folder
+from crane_scenarios.sweep import run_sweep_file
 from fmus.hydraulics.parameters import PARAMETERS
-from master.options import RunOptions
-from master.sweep import STATUS_OK, SweepRun, run_identifier, run_sweep
+from master.sweep import STATUS_OK
 
 __all__ = [
+    "CRANES",
     "LOSS_PARAMETERS",
-    "Variation",
     "changed_value",
+    "crane_energies",
     "main",
     "ratio_table",
-    "variations",
 ]
 
-SCENARIO = "benchmark"
-CRANES = ("pump", "valve")
+CRANES = {
+    "pump": "energy-sensitivity-pump",
+    "valve": "energy-sensitivity-valve",
+    "load_sensing": "energy-sensitivity-load-sensing",
+}
+"""Each crane's sweep file (crane_scenarios/scenarios/sweeps/), the pump-controlled crane first."""
+CRANE_LABELS = {
+    "pump": "pump-controlled",
+    "valve": "valve, 140 bar",
+    "load_sensing": "valve, load sensing",
+}
+VALVE_CRANES = ("valve", "load_sensing")
 FACTORS = (0.5, 2.0)
 """Each assumed loss halved and doubled."""
 LOSS_PARAMETERS = tuple(
@@ -52,7 +62,16 @@ LOSS_PARAMETERS = tuple(
 )
 """The assumed loss parameters of the drive and the pump (parameters.py), in the table's order."""
 _DEFAULTS = {spec.name: spec.default for spec in PARAMETERS}
-FIGURES = ("energy_drawn_J", "energy_fed_back_J", "energy_net_electrical_J", "energy_relative_residual")
+LOSS_GROUPS = {
+    "drive": ("motor", "converter", "brake_resistor"),
+    "pump": ("pump_friction", "pump_leakage"),
+    "proportional valve": ("proportional_valve",),
+    "rig valves": ("pocv", "check_valves", "relief_valves", "orifice", "directional_valve"),
+    "boom": ("boom_friction", "boom_damping"),
+}
+"""The losses of the energy balance (crane_scenarios/energy_balance.py) in the figure's groups."""
+GROUP_COLOURS = ("tab:blue", "tab:orange", "tab:purple", "tab:gray", "tab:olive", "tab:cyan")
+"""The loss groups' and the fed-back energy's colours (the tornado's green and red are its factors')."""
 
 
 def changed_value(name: str, factor: float) -> float:
@@ -64,172 +83,225 @@ def changed_value(name: str, factor: float) -> float:
     return factor * default
 
 
-@dataclass(frozen=True)
-class Variation:
-    """One run: the crane, and the loss parameter changed (None: the defaults) by ``factor``."""
-
-    crane: str
-    parameter: str | None = None
-    factor: float = 1.0
-
-    @property
-    def parameters(self) -> dict[str, float]:
-        """The run's ``--set`` values, ``hydraulics.NAME``."""
-        if self.parameter is None:
-            return {}
-        return {f"hydraulics.{self.parameter}": changed_value(self.parameter, self.factor)}
+def _variation(row: Mapping[str, Any]) -> tuple[str, float]:
+    """(the loss parameter changed, "-" for none; the factor on its loss) of a sweep row."""
+    for name in LOSS_PARAMETERS:
+        value = float(row[f"hydraulics.{name}"])
+        if value != _DEFAULTS[name]:
+            for factor in FACTORS:
+                if abs(value - changed_value(name, factor)) <= 1e-12 * abs(value):
+                    return name, factor
+            raise ValueError(f"run {row['run_id']}: {name} = {value!r} is no factor of {FACTORS} on its loss")
+    return "-", 1.0
 
 
-def variations() -> list[Variation]:
-    """Both cranes at the defaults, then each loss parameter at each factor, for each crane."""
-    runs = [Variation(crane) for crane in CRANES]
-    runs += [
-        Variation(crane, name, factor) for name in LOSS_PARAMETERS for factor in FACTORS for crane in CRANES
-    ]
-    return runs
-
-
-def _sweep_runs(cases: Sequence[Variation], valve_fmu: Path, system: Path) -> list[SweepRun]:
-    runs = []
-    for index, case in enumerate(cases):
-        fmu = {"hydraulics": str(valve_fmu)} if case.crane == "valve" else {}
-        definition = {"scenario": SCENARIO, "parameters": case.parameters, "fmu": fmu}
-        options = RunOptions(parameters=case.parameters, progress=False, fmu=fmu)
-        arguments = ("run", SCENARIO, *options.command_line(), "--system", str(system))
-        values = {"crane": case.crane, "parameter": case.parameter or "-", "factor": case.factor}
-        runs.append(SweepRun(index, run_identifier(index, definition), values, arguments))
-    return runs
-
-
-def _energies(row: dict[str, Any]) -> dict[str, float]:
-    """Net electrical energy with regeneration (drawn - fed back) and without (drawn) [J]."""
-    if row["status"] != STATUS_OK:
-        raise RuntimeError(f"run {row['run_id']} did not complete: {row['error']}")
-    return {"net": float(row["energy_net_electrical_J"]), "drawn": float(row["energy_drawn_J"])}
-
-
-def ratio_table(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Per variation (the defaults first): each crane's net electrical energy [J] with and without
-    regeneration and the ratio valve / pump either way."""
-    by_case: dict[tuple[str, float], dict[str, dict[str, float]]] = {}
+def crane_energies(rows: Sequence[Mapping[str, Any]]) -> dict[tuple[str, float], dict[str, float]]:
+    """One crane's sweep rows by variation: energy drawn, fed back and net [J] and each loss group [J]."""
+    energies = {}
     for row in rows:
-        by_case.setdefault((row["parameter"], float(row["factor"])), {})[row["crane"]] = _energies(row)
+        if row["status"] != STATUS_OK:
+            raise RuntimeError(f"run {row['run_id']} did not complete: {row['error']}")
+        energies[_variation(row)] = {
+            "drawn": float(row["energy_drawn_J"]),
+            "fed_back": float(row["energy_fed_back_J"]),
+            "net": float(row["energy_net_electrical_J"]),
+            **{
+                group: sum(float(row.get(f"energy_loss_{name}_J") or 0.0) for name in names)
+                for group, names in LOSS_GROUPS.items()
+            },
+        }
+    return energies
+
+
+def ratio_table(
+    cranes: Mapping[str, Mapping[tuple[str, float], Mapping[str, float]]],
+) -> list[dict[str, Any]]:
+    """Per variation (the defaults first): each crane's net electrical energy [J] (the pump crane's also
+    without regeneration: its energy drawn) and each valve crane's ratio to the pump crane either way."""
     table = []
-    for (parameter, factor), cranes in by_case.items():
-        pump, valve = cranes["pump"], cranes["valve"]
-        table.append(
-            {
-                "parameter": parameter,
-                "factor": factor,
-                "value": None if parameter == "-" else changed_value(parameter, factor),
-                "pump_net_J": pump["net"],
-                "pump_drawn_J": pump["drawn"],
-                "valve_net_J": valve["net"],
-                "ratio": valve["net"] / pump["net"],
-                "ratio_without_regeneration": valve["net"] / pump["drawn"],
-            }
-        )
-    return table
+    for variation, pump in cranes["pump"].items():
+        parameter, factor = variation
+        entry: dict[str, Any] = {
+            "parameter": parameter,
+            "factor": factor,
+            "value": None if parameter == "-" else changed_value(parameter, factor),
+            "pump_net_J": pump["net"],
+            "pump_drawn_J": pump["drawn"],
+        }
+        for crane in VALVE_CRANES:
+            net = cranes[crane][variation]["net"]
+            entry[f"{crane}_net_J"] = net
+            entry[f"{crane}_ratio"] = net / pump["net"]
+            entry[f"{crane}_ratio_without_regeneration"] = net / pump["drawn"]
+        table.append(entry)
+    return sorted(table, key=lambda entry: entry["parameter"] != "-")
 
 
-def markdown(table: Sequence[dict[str, Any]]) -> str:
-    """The table as Markdown, with the ratio's range over the variations."""
+def _range(table: Sequence[Mapping[str, Any]], key: str) -> str:
+    values = [entry[key] for entry in table]
+    return f"{table[0][key]:.2f} ({min(values):.2f}-{max(values):.2f})"
+
+
+def markdown(table: Sequence[Mapping[str, Any]]) -> str:
+    """The table as Markdown, with each ratio's range over the variations."""
     lines = [
-        "| loss parameter | value | pump-controlled, net (no regeneration) | valve-controlled, net | ratio "
-        "| ratio without regeneration |",
-        "|---|---|---|---|---|---|",
+        "| loss parameter | value | pump-controlled: net (drawn) | valve, 140 bar: net | load sensing: net "
+        "| ratio 140 bar (no regeneration) | ratio load sensing (no regeneration) |",
+        "|---|---|---|---|---|---|---|",
     ]
-    for row in table:
-        value = "defaults" if row["value"] is None else f"{row['value']:.4g} ({row['factor']:g} x the loss)"
-        pump = f"{row['pump_net_J'] / 1e3:.2f} ({row['pump_drawn_J'] / 1e3:.2f}) kJ"
-        lines.append(
-            f"| {row['parameter']} | {value} | {pump} | {row['valve_net_J'] / 1e3:.2f} kJ "
-            f"| {row['ratio']:.2f} | {row['ratio_without_regeneration']:.2f} |"
+    for entry in table:
+        value = (
+            "defaults" if entry["value"] is None else f"{entry['value']:.4g} ({entry['factor']:g} x the loss)"
         )
-    ratios = [row["ratio"] for row in table]
-    without = [row["ratio_without_regeneration"] for row in table]
-    lines += [
-        "",
-        f"ratio valve / pump: {table[0]['ratio']:.2f} at the defaults, "
-        f"{min(ratios):.2f} to {max(ratios):.2f} over the variations; without regeneration "
-        f"{table[0]['ratio_without_regeneration']:.2f}, {min(without):.2f} to {max(without):.2f}",
-    ]
+        ratios = " | ".join(
+            f"{entry[f'{crane}_ratio']:.2f} ({entry[f'{crane}_ratio_without_regeneration']:.2f})"
+            for crane in VALVE_CRANES
+        )
+        lines.append(
+            f"| {entry['parameter']} | {value} | {entry['pump_net_J'] / 1e3:.2f} "
+            f"({entry['pump_drawn_J'] / 1e3:.2f}) kJ | {entry['valve_net_J'] / 1e3:.2f} kJ "
+            f"| {entry['load_sensing_net_J'] / 1e3:.2f} kJ | {ratios} |"
+        )
+    lines.append("")
+    for crane in VALVE_CRANES:
+        lines.append(
+            f"ratio {CRANE_LABELS[crane]} / pump-controlled: {_range(table, f'{crane}_ratio')} with "
+            f"regeneration, {_range(table, f'{crane}_ratio_without_regeneration')} without"
+        )
     return "\n".join(lines) + "\n"
 
 
-def draw(table: Sequence[dict[str, Any]], path: Path) -> Path:
-    """The tornado figure: the ratio valve / pump as each loss is halved and doubled, with and without
-    regeneration, the parameters ordered by the swing of the ratio."""
+def draw(
+    cranes: Mapping[str, Mapping[tuple[str, float], Mapping[str, float]]],
+    table: Sequence[Mapping[str, Any]],
+    path: Path,
+) -> Path:
+    """Left: each crane's losses at the defaults stacked, and its fed-back energy as a bar of its own.
+    Right: the tornado of each valve crane's ratio to the pump crane, with and without regeneration, as
+    each loss is halved and doubled, the parameters ordered by the largest swing."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    figure, axes = plt.subplots(
+        1, 3, figsize=(16.0, 5.8), gridspec_kw={"width_ratios": [1.2, 1.0, 1.0], "wspace": 0.55}
+    )
+    _draw_losses(axes[0], cranes)
     base = table[0]
     parameters = sorted(
-        {row["parameter"] for row in table[1:]},
-        key=lambda name: -max(abs(row["ratio"] - base["ratio"]) for row in table if row["parameter"] == name),
+        {entry["parameter"] for entry in table[1:]},
+        key=lambda name: (
+            -max(
+                abs(entry[f"{crane}_ratio"] - base[f"{crane}_ratio"])
+                for entry in table
+                if entry["parameter"] == name
+                for crane in VALVE_CRANES
+            )
+        ),
     )
-    figure, axes = plt.subplots(1, 2, figsize=(11.0, 4.8), sharey=True)
-    for axis, key, title in (
-        (axes[0], "ratio", "with regeneration (drive_regeneration_share = 1)"),
-        (axes[1], "ratio_without_regeneration", "without: a brake resistor (share = 0)"),
+    for axis, suffix, title in (
+        (axes[1], "_ratio", "ratio to the pump crane, with regeneration"),
+        (axes[2], "_ratio_without_regeneration", "without regeneration (brake resistor)"),
     ):
-        for position, name in enumerate(parameters):
-            for row in (row for row in table if row["parameter"] == name):
-                halved = row["factor"] < 1.0
-                place = position + (-0.18 if halved else 0.18)  # halved above, doubled below
-                colour = "tab:green" if halved else "tab:red"
-                axis.barh(place, row[key] - base[key], left=base[key], color=colour, height=0.34)
-                right = row[key] >= base[key]
-                axis.annotate(
-                    f"{row[key]:.2f}",
-                    (row[key], place),
-                    xytext=(3 if right else -3, 0),
-                    textcoords="offset points",
-                    ha="left" if right else "right",
-                    va="center",
-                    fontsize=7,
-                )
-        axis.axvline(base[key], color="black", linewidth=1.0)
-        axis.set_title(f"{title}\ndefaults: {base[key]:.2f}", fontsize=9)
-        axis.set_xlabel("net electrical energy, valve-controlled / pump-controlled")
-        axis.margins(x=0.25)
-    axes[0].set_yticks(range(len(parameters)), parameters, fontsize=8)
-    axes[0].invert_yaxis()
+        _draw_tornado(axis, table, parameters, suffix, title)
+    axes[2].set_yticklabels([])
     handles = [plt.Rectangle((0, 0), 1, 1, color=colour) for colour in ("tab:green", "tab:red")]
-    figure.legend(handles, ["loss halved", "loss doubled"], loc="lower center", ncol=2, fontsize=8)
+    handles += [plt.Line2D([], [], color="black", linewidth=0.8, linestyle=style) for style in ("-", "--")]
+    labels = ["loss halved", "loss doubled", *(f"{CRANE_LABELS[crane]}, defaults" for crane in VALVE_CRANES)]
+    figure.legend(handles, labels, loc="lower right", ncol=4, fontsize=8)
     figure.suptitle(
-        "Benchmark: the ratio as each assumed loss of both cranes is halved and doubled", fontsize=10
+        "Benchmark: where the electrical energy goes, and the ratio as each assumed loss is "
+        "halved and doubled",
+        fontsize=10,
     )
-    figure.tight_layout(rect=(0.0, 0.06, 1.0, 1.0))
+    figure.subplots_adjust(left=0.09, right=0.98, top=0.86, bottom=0.16)
     figure.savefig(path, dpi=110)
     plt.close(figure)
     return path
 
 
+def _draw_losses(axis, cranes) -> None:
+    import matplotlib.pyplot as plt
+
+    rows = []  # (label, {group: kJ}) from the top
+    for crane, label in CRANE_LABELS.items():
+        defaults = cranes[crane][("-", 1.0)]
+        rows.append((f"{label}\nlosses", {group: defaults[group] / 1e3 for group in LOSS_GROUPS}))
+        rows.append((f"{label}\nfed back", {"fed back": defaults["fed_back"] / 1e3}))
+    colours = dict(zip((*LOSS_GROUPS, "fed back"), GROUP_COLOURS, strict=True))
+    for position, (_, parts) in enumerate(rows):
+        left = 0.0
+        for group, energy in parts.items():
+            axis.barh(position, energy, left=left, color=colours[group], height=0.6)
+            left += energy
+        axis.annotate(
+            f"{left:.1f} kJ",
+            (left, position),
+            xytext=(4, 0),
+            textcoords="offset points",
+            va="center",
+            fontsize=7,
+        )
+    axis.set_yticks(range(len(rows)), [label for label, _ in rows], fontsize=7)
+    axis.invert_yaxis()
+    axis.set_xlabel("energy over the benchmark [kJ] (defaults, electrical)", fontsize=8)
+    axis.margins(x=0.15)
+    axis.set_title("losses by component, and the energy fed back", fontsize=9)
+    handles = [plt.Rectangle((0, 0), 1, 1, color=colour) for colour in colours.values()]
+    axis.legend(handles, list(colours), fontsize=7, loc="lower right")
+
+
+def _draw_tornado(axis, table, parameters, suffix: str, title: str) -> None:
+    base = table[0]
+    labels = []
+    for block, name in enumerate(parameters):
+        for offset, crane in enumerate(VALVE_CRANES):
+            position = 2.6 * block + 1.1 * offset
+            labels.append((position, f"{name}\n{CRANE_LABELS[crane]}"))
+            for entry in (entry for entry in table if entry["parameter"] == name):
+                halved = entry["factor"] < 1.0
+                key = f"{crane}{suffix}"
+                axis.barh(
+                    position + (-0.22 if halved else 0.22),
+                    entry[key] - base[key],
+                    left=base[key],
+                    color="tab:green" if halved else "tab:red",
+                    height=0.42,
+                )
+    for offset, crane in enumerate(VALVE_CRANES):
+        key = f"{crane}{suffix}"
+        axis.axvline(base[key], color="black", linewidth=0.8, linestyle="-" if offset == 0 else "--")
+    axis.set_yticks([position for position, _ in labels], [label for _, label in labels], fontsize=6)
+    axis.invert_yaxis()
+    axis.set_xlabel("net electrical energy, valve crane / pump crane", fontsize=8)
+    defaults = ", ".join(f"{CRANE_LABELS[crane]} {base[f'{crane}{suffix}']:.2f}" for crane in VALVE_CRANES)
+    axis.set_title(f"{title}\ndefaults: {defaults}", fontsize=8)
+    axis.grid(True, axis="x", alpha=0.3)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m crane_scenarios.energy_sensitivity", description=__doc__)
     parser.add_argument("--out", type=Path, default=Path("out") / "energy-sensitivity")
-    add_crane_file_arguments(parser)
+    parser.add_argument("--system", type=Path, default=None, help="default: crane.ssp of the crane's build")
     parser.add_argument(
         "--workers", type=int, default=None, help="local Dask workers (default: one per core)"
     )
     arguments = parser.parse_args(argv)
-    if not crane_files_found(arguments):
-        return 2
-    runs = _sweep_runs(variations(), arguments.valve_fmu.resolve(), arguments.system.resolve())
-    report = run_sweep(
-        runs, arguments.out, ["crane", "parameter", "factor"], FIGURES, workers=arguments.workers
-    )
-    if report.interrupted:
-        return 130
-    table = ratio_table(report.rows)
-    text = markdown(table)
+    system = arguments.system or crane_build_folder() / CRANE_SYSTEM
     out = arguments.out
+    cranes = {}
+    for crane, sweep_file in CRANES.items():
+        report, _ = run_sweep_file(sweep_file, out / crane, workers=arguments.workers, system=system)
+        if report.interrupted:
+            return 130
+        cranes[crane] = crane_energies(report.rows)
+    table = ratio_table(cranes)
+    text = markdown(table)
+    out.mkdir(parents=True, exist_ok=True)
     (out / "sensitivity.md").write_text(text, encoding="utf-8")
     (out / "sensitivity.json").write_text(json.dumps(table, indent=1), encoding="utf-8")
-    figure = draw(table, out / "energy-sensitivity.png")
+    figure = draw(cranes, table, out / "energy-sensitivity.png")
     print(text)
     print(f"table   {out / 'sensitivity.md'}\nfigure  {figure}")
     return 0

@@ -2,16 +2,19 @@
 
 ``python -m crane_scenarios.valve_comparison [--out DIR] [--system SSP] [--valve-fmu FMU]`` runs the
 benchmark's controller on two trajectories (the benchmark's 2800 rpm one and the 1000 rpm one, each with its
-static hold and reopening), once with the rig's pump-controlled hydraulics and once with
-CraneValveHydraulics swapped in (``--fmu hydraulics=...``), and the benchmark again at other supply
-pressures; it writes ``DIR/valve-comparison.md`` (the tables) and ``DIR/valve-control.png`` (the figure),
-and keeps each run's results under ``DIR/runs/``. Nothing is tuned: every run is the scenario as it is,
-with the valve's parameters at their documented defaults but the supply pressure.
+static hold and reopening), once with the rig's pump-controlled hydraulics and twice with
+CraneValveHydraulics swapped in (``--fmu hydraulics=...``): fed at constant pressure and by its
+load-sensing supply (``supply_mode`` = 1, the valve sized for the margin: LOAD_SENSING), and the benchmark
+again at other supply pressures; it writes ``DIR/valve-comparison.md`` (the tables) and
+``DIR/valve-control.png`` (the figure), and keeps each run's results under ``DIR/runs/``. Nothing is
+tuned: every run is the scenario as it is, with the valve's parameters at their documented defaults but
+the supply pressure and the load-sensing crane's settings.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -37,6 +40,17 @@ __all__ = [
 
 BAR = 1.0e5
 SUPPLY_PRESSURE = "hydraulics.supply_pressure"
+SUPPLY_MODE = "hydraulics.supply_mode"
+LOAD_SENSING_FLOW_COEFFICIENT = 30.0e-3 / 60.0 / math.sqrt(20.0 * BAR)
+"""[m^3/(s Pa^0.5)] K_v,A of the load-sensing crane's valve: an edge passes 30 l/min (the rig pump's flow at
+3000 rpm) at the 20 bar margin, as a valve for a load-sensing system is chosen for the drop its margin
+leaves it (the constant-pressure crane's valve, rated at 35 bar, would open fully at 23 l/min there)."""
+LOAD_SENSING = {
+    SUPPLY_MODE: 1.0,
+    "hydraulics.proportional_valve_flow_coefficient": LOAD_SENSING_FLOW_COEFFICIENT,
+}
+"""The load-sensing crane's settings (the sweep files energy-sensitivity-load-sensing.toml and
+load-sensing-margin.toml give the same values)."""
 
 
 @dataclass(frozen=True)
@@ -54,7 +68,14 @@ class Case:
         slug = "benchmark" if self.trajectory.startswith("benchmark") else "1000rpm"
         if self.hydraulics == "pump":
             return f"{slug}-pump"
+        if self.load_sensing:
+            return f"{slug}-valve-load-sensing"
         return f"{slug}-valve-{self.supply_pressure / BAR:.0f}bar"
+
+    @property
+    def load_sensing(self) -> bool:
+        """Whether the valve-controlled crane's supply is the load-sensing one."""
+        return self.hydraulics == "valve" and self.parameters.get(SUPPLY_MODE, 0.0) == 1.0
 
     @property
     def supply_pressure(self) -> float:
@@ -72,9 +93,13 @@ CASES = (
     Case(_BENCHMARK, "valve"),
     Case(_SLOW, "pump", _ONE_THOUSAND_RPM, 37.0),
     Case(_SLOW, "valve", _ONE_THOUSAND_RPM, 37.0),
+    Case(_BENCHMARK, "valve", LOAD_SENSING),
+    Case(_SLOW, "valve", {**_ONE_THOUSAND_RPM, **LOAD_SENSING}, 37.0),
     *(Case(_BENCHMARK, "valve", {SUPPLY_PRESSURE: pressure * BAR}) for pressure in (120.0, 170.0, 200.0)),
 )
-"""The comparison's runs: the two trajectories with both hydraulics, then the benchmark at other p_S."""
+"""The comparison's runs: the two trajectories with the three cranes, then the benchmark at other p_S."""
+TRACKED = ("benchmark-pump", "benchmark-valve-140bar", "benchmark-valve-load-sensing")
+"""The runs whose position error the figure draws."""
 
 LOSS_GROUPS = {
     "drive (motor, converter, brake resistor)": ("motor", "converter", "brake_resistor"),
@@ -101,6 +126,7 @@ def comparison_row(case: Case, summary: dict[str, Any]) -> dict[str, Any]:
         "trajectory": case.trajectory,
         "hydraulics": case.hydraulics,
         "supply_pressure_bar": case.supply_pressure / BAR if case.hydraulics == "valve" else None,
+        "load_sensing": case.load_sensing,
         "drawn_J": balance["electrical_drawn_J"],
         "fed_back_J": balance["electrical_fed_back_J"],
         "net_electrical_J": balance["electrical_drawn_J"] - balance["electrical_fed_back_J"],
@@ -203,6 +229,8 @@ def markdown_tables(rows: Sequence[dict[str, Any]]) -> str:
 def _label(row: dict[str, Any]) -> str:
     if row["hydraulics"] == "pump":
         return f"{row['trajectory']}, pump-controlled"
+    if row["load_sensing"]:
+        return f"{row['trajectory']}, valve-controlled, load sensing"
     return f"{row['trajectory']}, valve-controlled, p_S = {row['supply_pressure_bar']:.0f} bar"
 
 
@@ -232,7 +260,11 @@ def draw(rows: Sequence[dict[str, Any]], tracking: dict[str, Any], path: Path) -
 
     figure, axes = plt.subplots(3, 1, figsize=(10.0, 12.0), gridspec_kw={"height_ratios": [1.6, 1.0, 1.0]})
     default = Case(_BENCHMARK, "valve").supply_pressure / BAR
-    main_rows = [row for row in rows if row["hydraulics"] == "pump" or row["supply_pressure_bar"] == default]
+    main_rows = [
+        row
+        for row in rows
+        if row["hydraulics"] == "pump" or row["load_sensing"] or row["supply_pressure_bar"] == default
+    ]
     labels = [_label(row).replace(", p_S", "\np_S") for row in main_rows]
     left = np.zeros(len(main_rows))
     colours = plt.get_cmap("tab10").colors
@@ -255,7 +287,11 @@ def draw(rows: Sequence[dict[str, Any]], tracking: dict[str, Any], path: Path) -
     axes[0].set_title("Where the electrical energy goes")
 
     valve_rows = sorted(
-        (row for row in rows if row["hydraulics"] == "valve" and row["trajectory"] == _BENCHMARK),
+        (
+            row
+            for row in rows
+            if row["hydraulics"] == "valve" and not row["load_sensing"] and row["trajectory"] == _BENCHMARK
+        ),
         key=lambda row: row["supply_pressure_bar"],
     )
     pressures = [row["supply_pressure_bar"] for row in valve_rows]
@@ -333,9 +369,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"running {case.name} ...", flush=True)
         result = run_case(case, arguments.system, arguments.valve_fmu, out / "runs")
         rows.append(comparison_row(case, result.summary))
-        if case.hydraulics == "valve":
+        if case.hydraulics == "valve" and not case.load_sensing:  # p_S is no output of the load-sensing run
             points[_label(rows[-1])] = operating_point(case, result.column)
-        if case in CASES[:2]:  # the benchmark with each hydraulics
+        if case.trajectory == _BENCHMARK and case.name in TRACKED:  # the benchmark with each crane
             error = result.column("controller.cylinder_position_reference") - result.column(
                 "mechanics.cylinder_position"
             )

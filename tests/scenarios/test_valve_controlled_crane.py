@@ -45,3 +45,30 @@ def test_the_valve_controlled_fmu_runs_the_benchmark_through_the_command_line(
     assert len(benchmark_rows) == 4  # two runs in each table
     for line in benchmark_rows:
         assert line in page, line
+
+
+def test_the_load_sensing_valve_crane_runs_the_benchmark_and_its_rows_are_the_page_s(
+    run_cli_main, crane_fmu, tmp_path
+):
+    """The valve-controlled crane with its load-sensing supply (valve_comparison.LOAD_SENSING): the
+    benchmark's hard demands met, the energy balance within 1e-7 of the energy moved (measured 2.3e-9), and
+    docs/valve-control.md's rows for it this run's."""
+    case = next(case for case in CASES if case.name == "benchmark-valve-load-sensing")
+    settings = [
+        argument for name, value in case.parameters.items() for argument in ("--set", f"{name}={value!r}")
+    ]
+    fmu = crane_fmu("valve_hydraulics")
+    done = run_cli_main(
+        "run", "benchmark", "--fmu", f"hydraulics={fmu}", *settings, "--out", str(tmp_path), "--no-progress"
+    )
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["demands_met"] is True, summary["failed_demands"]
+    balance = summary["energy_balance"]
+    moved = balance["electrical_drawn_J"] + balance["electrical_fed_back_J"]
+    assert abs(balance["residual_J"]) <= 1e-7 * moved
+    page = (ROOT / "docs" / "valve-control.md").read_text(encoding="utf-8")
+    rows = [line for line in markdown_tables([comparison_row(case, summary)]).splitlines() if "load" in line]
+    assert len(rows) == 2
+    for line in rows:
+        assert line in page, line
