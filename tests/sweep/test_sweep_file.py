@@ -31,9 +31,18 @@ def test_the_example_sweep_is_leakage_1_to_6_35_times_the_four_position_controll
 
 
 def test_the_sweeps_folder_does_not_confuse_the_scenario_list():
-    assert sweep_names() == ["leakage", "rig-spread", "valve-supply-pressure"]
+    sweeps = [
+        "energy-sensitivity-load-sensing",
+        "energy-sensitivity-pump",
+        "energy-sensitivity-valve",
+        "leakage",
+        "load-sensing-margin",
+        "rig-spread",
+        "valve-supply-pressure",
+    ]
+    assert sweep_names() == sweeps
     names = scenario_names()
-    assert not {"leakage", "rig-spread", "valve-supply-pressure", "sweeps"} & set(names)
+    assert not {*sweeps, "sweeps"} & set(names)
     for name in names:
         load_scenario(name)
 
