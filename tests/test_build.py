@@ -133,6 +133,7 @@ _HYDRAULICS = [
             "fmu",
             "fmu_variables",
             "integrator",
+            "load_sensing",
             "motor",
             "parameters",
             "proportional_valve",
