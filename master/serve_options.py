@@ -14,6 +14,8 @@ from dataclasses import dataclass
 from master.command_fields import PAIRS, CommandRecord, option
 from master.errors import MasterError
 
+MASTER_TIMEOUT_S = 60.0  # [s] a registered master silent this long is taken as gone (the server's default)
+
 
 @dataclass(frozen=True)
 class ServeOptions(CommandRecord):
@@ -49,7 +51,7 @@ class ServeOptions(CommandRecord):
         default_text="the FMU's default step size, else 1/1000",
     )
     master_timeout: float = option(
-        60.0,
+        MASTER_TIMEOUT_S,
         flag="--master-timeout",
         unit="s",
         metavar="S",

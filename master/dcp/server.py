@@ -31,6 +31,7 @@ from master.dcp.slave_socket import SlaveSocket, data_port_range
 from master.dcp.slave_state_machine import HEARTBEAT_INTERVAL, ServedSlave, ServerCounts, SlaveStateMachine
 from master.errors import MasterError
 from master.fmu_cache import unpack_fmu
+from master.serve_options import MASTER_TIMEOUT_S
 from master.slave import load_slave
 from master.system_structure import parse_value
 
@@ -45,7 +46,7 @@ class SlaveServer:
         port: int = 0,
         defaults: dict[str, str] | None = None,
         resolution: tuple[int, int] | None = None,
-        master_timeout_s: float = 60.0,
+        master_timeout_s: float = MASTER_TIMEOUT_S,
         srt_master_timeout_s: float = 1.0,
         log: Callable[[str], None] | None = None,
     ) -> None:
