@@ -49,21 +49,24 @@ def _check_name(name: str, where: str, file: str) -> None:
         raise MasterError(f'{where} {name!r}: a parameter is named "component.variable"', file=file)
 
 
+def _check_value_list(name: str, values: Any, table: str, file: str) -> None:
+    """A swept name of ``table`` and its values: a settable-looking name and a non-empty list of scalars."""
+    _check_name(name, table, file)
+    if not isinstance(values, list) or not values:
+        raise MasterError(f"{table} {name!r}: expected a non-empty list of values, not {values!r}", file=file)
+    for value in values:
+        if not _is_scalar(value):
+            raise MasterError(
+                f"{table} {name!r}: {value!r} is not a number, a Boolean or a string", file=file
+            )
+
+
 def grid_points(grid: Mapping[str, Any], file: str) -> list[dict[str, Value]]:
     """Every combination of the ``[grid]`` lists, the last name varying fastest."""
     if not isinstance(grid, Mapping) or not grid:
         raise MasterError("[grid] is empty: give at least one name = [values]", file=file)
     for name, values in grid.items():
-        _check_name(name, "[grid]", file)
-        if not isinstance(values, list) or not values:
-            raise MasterError(
-                f"[grid] {name!r}: expected a non-empty list of values, not {values!r}", file=file
-            )
-        for value in values:
-            if not _is_scalar(value):
-                raise MasterError(
-                    f"[grid] {name!r}: {value!r} is not a number, a Boolean or a string", file=file
-                )
+        _check_value_list(name, values, "[grid]", file)
         if len(set(map(repr, values))) != len(values):
             raise MasterError(f"[grid] {name!r}: a value appears twice in {values!r}", file=file)
     names = list(grid)
@@ -192,16 +195,7 @@ def one_at_a_time_points(table: Mapping[str, Any], file: str) -> list[dict[str, 
         )
     points = [dict(base)]
     for name, values in changes.items():
-        _check_name(name, "[one_at_a_time]", file)
-        if not isinstance(values, list) or not values:
-            raise MasterError(
-                f"[one_at_a_time] {name!r}: expected a non-empty list of values, not {values!r}", file=file
-            )
-        for value in values:
-            if not _is_scalar(value):
-                raise MasterError(
-                    f"[one_at_a_time] {name!r}: {value!r} is not a number, a Boolean or a string", file=file
-                )
+        _check_value_list(name, values, "[one_at_a_time]", file)
         seen = [repr(value) for value in values]
         if len(set(seen)) != len(seen) or repr(base[name]) in seen:
             raise MasterError(
