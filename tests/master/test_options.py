@@ -24,6 +24,7 @@ EVERY_OPTION = RunOptions(
     order=("plant", "controller"),
     fmu={"plant": "other.fmu"},
     dcp={"controller": "slave.xml"},
+    dcp_route="master",
     parameters={"plant.mass": 1.5, "plant.on": True, "controller.mode": 2, "controller.name": "a,b"},
     record=("plant.position", "plant.velocity"),
     checkpoint_interval=0.1,
