@@ -7,13 +7,14 @@ their own integrators (docs/hydraulics.md, "Energy audit"; docs/mechanics.md, "E
                            - E_swept - E_bond + residual
 
 with the losses of the drive (motor, converter, brake resistor), the pump (friction, leakage), the valves
-(throttling) and the boom (pivot friction, dampers); the stored energies of the oil volumes, the
-accumulator and the boom (kinetic, potential); E_swept, the compression energy of the oil the piston sweeps
-(a source of the continuity equation 4.23 in volume flows); and E_bond, the energy the co-simulation
-coupling itself created: what the mechanics received from the cylinder (its input force times its own
-velocity) less what the hydraulics gave (its own force times its input velocity), the power-bond residual of
-Sadjina et al., "Energy conservation and power bonds in co-simulations" (Engineering with Computers,
-2017). It is zero for a monolithic solution and shrinks with the communication step (docs/validation.md).
+(throttling), the cylinder's seals (friction) and the boom (pivot friction, dampers); the stored energies of
+the oil volumes, the accumulator and the boom (kinetic, potential); E_swept, the compression energy of the
+oil the piston sweeps (a source of the continuity equation 4.23 in volume flows); and E_bond, the energy the
+co-simulation coupling itself created: what the mechanics received from the cylinder (its input force times
+its own velocity) less what the hydraulics gave (its own force times its input velocity), the power-bond
+residual of Sadjina et al., "Energy conservation and power bonds in co-simulations" (Engineering with
+Computers, 2017). It is zero for a monolithic solution and shrinks with the communication step
+(docs/validation.md).
 The residual is what is left: the integrators' error (and a cavitation floor's, if one acted).
 """
 
@@ -61,6 +62,7 @@ _LOSSES = {
         "hydraulics.proportional_valve_throttling_energy",
         "proportional valve, throttling (valve-controlled crane)",
     ),
+    "seal_friction": ("hydraulics.seal_friction_energy", "cylinder seals, friction"),
     "boom_friction": ("mechanics.friction_energy", "boom pivot friction"),
     "boom_damping": ("mechanics.damping_energy", "torsion damping and end stops"),
 }

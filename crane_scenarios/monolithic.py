@@ -19,14 +19,17 @@ and
 * boom: ``fmus.mechanics.boom_dynamics.state_derivative`` (eq 4.37-4.38, E.21), its outputs x and
 x_dot
   (eq 4.39-4.41, ``compute_outputs``) and the Jacobian of its generalised forces;
-* cylinder force: ``fmus.hydraulics.chambers.cylinder_force`` (eq 4.28), exact at every stage time.
+* force on the rod: ``fmus.hydraulics.seal_friction.rod_force`` (eq 4.28 less the cylinder seals' friction
+  at the piston velocity), exact at every stage time.
 
 ODE state (11 values): the circuit (p_A, p_B, p_PA, p_PB, p_acc, p_3/2 [Pa], x_v [-], circuit.py order),
 then the boom (theta1, theta2 [rad], omega1, omega2 [rad/s], boom_dynamics.STATE_NAMES order).
 
 Jacobian for Radau: the circuit's and the boom's analytic blocks; the coupling columns (the circuit's rates
 against theta1 and omega1, through x and x_dot) by central differences of the circuit's own rates; the
-pressure columns of the boom's accelerations from eq 4.28 and the lever arm. The Jacobian steers Radau's
+pressure columns of the boom's accelerations from eq 4.28 and the lever arm (the seals' friction left out:
+its slopes, at most F_C / v_band = 1.5e6 N s/m in its band, give rates of about 100 1/s against the
+boom's effective mass, which Newton's iteration meets without them). The Jacobian steers Radau's
 Newton iteration only; the accuracy comes from the error control (rtol 1e-8, atol per state below).
 
 Not in the ODE: the hydraulics' floor of the pressures at the cavitation pressure after each sub-step of
@@ -57,7 +60,6 @@ from fmus.controller.rig_constants import SAMPLE_TIME
 from fmus.controller.supervisor import ControllerSettings, Measurements, Supervisor
 from fmus.crane_system import UNCONNECTED_INPUTS, system_start_values
 from fmus.hydraulics import circuit
-from fmus.hydraulics.chambers import cylinder_force
 from fmus.hydraulics.fmu import CraneHydraulics
 from fmus.hydraulics.fmu_variables import initial_state_of
 from fmus.hydraulics.motor import (
@@ -68,6 +70,7 @@ from fmus.hydraulics.motor import (
     plan_motor_motion,
 )
 from fmus.hydraulics.parameters import PARAMETERS, PISTON_AREA, ROD_SIDE_AREA, parameter_array
+from fmus.hydraulics.seal_friction import rod_force
 from fmus.hydraulics.simulation import MOTOR_ACCELERATION, MOTOR_SPEED
 from fmus.mechanics import BoomMechanics, BoomParameters, boom_dynamics
 from fmus.mechanics.fmu import CraneMechanics
@@ -150,9 +153,10 @@ def _plant_rates_into(
 ):
     """Fill ``rates`` with dz/dt and, if asked, ``circuit_jacobian`` with the circuit's d(dy/dt)/dy."""
     boom = z[CIRCUIT_STATES:].copy()
-    force = cylinder_force(z[circuit.PRESSURE_A], z[circuit.PRESSURE_B], hydraulic_parameters)  # eq 4.28
     boom_outputs = np.empty(_BOOM_OUTPUT_COUNT)
-    boom_dynamics.compute_outputs(boom, force, boom_constants, boom_outputs)  # x, x_dot: eq 4.39-4.41
+    boom_dynamics.compute_outputs(boom, 0.0, boom_constants, boom_outputs)  # x, x_dot: eq 4.39-4.41
+    pressure_A, pressure_B = z[circuit.PRESSURE_A], z[circuit.PRESSURE_B]
+    force = rod_force(boom_outputs[1], pressure_A, pressure_B, hydraulic_parameters)  # eq 4.28, the seals
     circuit_state = z[:CIRCUIT_STATES].copy()
     circuit_rates = np.empty(CIRCUIT_STATES)
     capacitance = np.empty(circuit.PRESSURE_COUNT)

@@ -125,6 +125,7 @@ _HYDRAULICS = [
     *_CACHES,
     "common/array_copy.py",
     "common/oil_properties.py",
+    "common/seal_friction.py",
     *(
         f"hydraulics/{module}.py"
         for module in (
@@ -144,6 +145,7 @@ _HYDRAULICS = [
             "parameters",
             "proportional_valve",
             "pump",
+            "seal_friction",
             "simulation",
             "valves",
         )
@@ -190,6 +192,7 @@ BUNDLED_MODULES = {
         *_CACHES,
         "common/array_copy.py",
         "common/boom_geometry.py",
+        "common/seal_friction.py",
         *_MECHANICS,
         "mechanics/fmu.py",
     ],
@@ -198,6 +201,7 @@ BUNDLED_MODULES = {
         *_CACHES,
         "common/array_copy.py",
         "common/boom_geometry.py",
+        "common/seal_friction.py",
         *_MECHANICS,
         "rigid_boom/__init__.py",
         "rigid_boom/fmu.py",

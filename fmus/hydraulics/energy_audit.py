@@ -5,13 +5,14 @@ hydro-mechanical and volumetric losses (pump.py), the oil volumes, which store c
 (chambers.py, accumulator.py), and the valves, which throttle it (circuit.throttling_powers), to the piston:
 
     P_dc = P_motor,loss + P_converter,loss + T_loss omega + K_V (p_PA - p_PB) omega
-    K_V (p_PA - p_PB) omega = P_leakage + P_throttling + F_cyl xdot + dE/dt - P_swept
+    K_V (p_PA - p_PB) omega = P_leakage + P_throttling + F_s xdot + F_rod xdot + dE/dt - P_swept
 
 with the pump's volumetric loss P_leakage = Q_v (p_PA - p_PB) + Q_int (p_PA - p_PB)
 + sum_i Q_ext,i (p_i - p_acc) (Q_v the loss flow of eta_p, pump.volumetric_loss_flow; each term >= 0),
-F_cyl = p_A A_p - p_B A_r (eq 4.28), E the energy stored by compression in the oil volumes and the
-accumulator (a function of the pressures and the piston position) and P_swept = (e(p_A) A_p - e(p_B) A_r)
-xdot the compression energy of the oil the piston sweeps (e the energy density of
+F_cyl = p_A A_p - p_B A_r (eq 4.28) = F_s + F_rod split into the seals' friction F_s (seal_friction.py,
+F_s xdot >= 0) and the force on the rod F_rod that the mechanics receive, E the energy stored by compression
+in the oil volumes and the accumulator (a function of the pressures and the piston position) and P_swept =
+(e(p_A) A_p - e(p_B) A_r) xdot the compression energy of the oil the piston sweeps (e the energy density of
 chambers.compression_energy_density). The last term follows from the continuity equation 4.23 in volume
 flows: a chamber that grows fills with oil at its pressure's compression, which no flow brought.
 
@@ -26,7 +27,7 @@ from numba import njit
 
 from . import pump
 from .accumulator import accumulator_stored_energy
-from .chambers import chamber_volume_A, chamber_volume_B, compression_energy_density, cylinder_force
+from .chambers import chamber_volume_A, chamber_volume_B, compression_energy_density
 from .circuit import (
     PRESSURE_A,
     PRESSURE_ACCUMULATOR,
@@ -48,6 +49,7 @@ from .parameters import (
     VALVE_CONTROLLED,
 )
 from .proportional_valve import supply_powers, valve_operating_point
+from .seal_friction import rod_force, seal_friction_power
 
 __all__ = [
     "AUDIT_COUNT",
@@ -72,10 +74,11 @@ CHECK_VALVE_THROTTLING = 8  # [J] in the check valves no. 5
 RELIEF_VALVE_THROTTLING = 9  # [J] in the relief valves no. 12
 ORIFICE_THROTTLING = 10  # [J] in the orifice (POCV no. 4, filter, cooler)
 DIRECTIONAL_VALVE_THROTTLING = 11  # [J] in the 3/2 valve no. 11
-CYLINDER_WORK = 12  # [J] F_cyl xdot: what the hydraulics gives the piston, with its input velocity
+CYLINDER_WORK = 12  # [J] F_rod xdot: what the hydraulics gives the rod, with its input velocity
 SWEPT_COMPRESSION = 13  # [J] P_swept, with the steps' jumps of the input position
-PROPORTIONAL_VALVE_THROTTLING = 14  # [J] in the proportional valve's edges (the valve-controlled crane)
-AUDIT_COUNT = 15
+SEAL_FRICTION = 14  # [J] F_s xdot: in the cylinder's seals
+PROPORTIONAL_VALVE_THROTTLING = 15  # [J] in the proportional valve's edges (the valve-controlled crane)
+AUDIT_COUNT = 16
 AUDIT_NAMES = (
     "electrical_energy_input",
     "electrical_energy_recovered",
@@ -91,8 +94,9 @@ AUDIT_NAMES = (
     "directional_valve_throttling_energy",
     "cylinder_hydraulic_energy",
     "swept_compression_energy",
+    "seal_friction_energy",
 )
-"""The outputs of the audit's first 14 integrals (both cranes)."""
+"""The outputs of the audit's first 15 integrals (both cranes)."""
 VALVE_AUDIT_NAMES = ("proportional_valve_throttling_energy",)
 """The valve-controlled crane's further output (the last integral)."""
 STORED_ENERGY_NAMES = ("oil_compression_energy", "accumulator_energy")
@@ -140,7 +144,8 @@ def accumulate_audit(audit, weight, y, motor_speed, velocity, parameters):
     audit[RELIEF_VALVE_THROTTLING] += weight * relief
     audit[ORIFICE_THROTTLING] += weight * orifice
     audit[DIRECTIONAL_VALVE_THROTTLING] += weight * directional
-    audit[CYLINDER_WORK] += weight * cylinder_force(y[PRESSURE_A], y[PRESSURE_B], parameters) * velocity
+    audit[CYLINDER_WORK] += weight * rod_force(velocity, y[PRESSURE_A], y[PRESSURE_B], parameters) * velocity
+    audit[SEAL_FRICTION] += weight * seal_friction_power(velocity, y[PRESSURE_A], y[PRESSURE_B], parameters)
     audit[SWEPT_COMPRESSION] += weight * swept_energy_rate(y, parameters) * velocity
 
 

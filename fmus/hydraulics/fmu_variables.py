@@ -137,7 +137,12 @@ INPUTS = (
 )
 
 OUTPUTS = (
-    Output("cylinder_force", 0.0, "N", "F_cyl = p_A A_p - p_B A_r (eq 4.28)"),
+    Output(
+        "cylinder_force",
+        0.0,
+        "N",
+        "force on the rod: p_A A_p - p_B A_r (eq 4.28) less seal_friction_force, at the input velocity",
+    ),
     Output("pressure_A", 0.0, "Pa", "piston-side chamber pressure, gauge"),
     Output("pressure_B", 0.0, "Pa", "rod-side chamber pressure, gauge"),
     Output("pressure_pump_A", 0.0, "Pa", "pump line A pressure p_PA, gauge"),
@@ -154,6 +159,12 @@ OUTPUTS = (
     Output("pressure_pilot", 0.0, "Pa", "pilot volume pressure p_3/2 behind the 3/2 valve, gauge"),
     Output("spool_position", 0.0, "1", "3/2 valve spool position x_v (1: POCVs piloted open)"),
     Output("motor_acceleration", 0.0, "rad/s2", "d omega / dt"),
+    Output(
+        "seal_friction_force",
+        0.0,
+        "N",
+        "F_s: the cylinder seals' friction, with the sign of the input velocity (common/seal_friction.py)",
+    ),
     # the energy audit (energy_audit.py): integrals from the start, and the stored energy now
     Output("electrical_energy_input", 0.0, "J", "drawn by the drive from its supply (P_dc > 0)"),
     Output("electrical_energy_recovered", 0.0, "J", "braking energy the drive feeds back to its supply"),
@@ -178,7 +189,7 @@ OUTPUTS = (
         "cylinder_hydraulic_energy",
         0.0,
         "J",
-        "integral of (p_A A_p - p_B A_r) xdot, input velocity: the hydraulics' side of the power bond",
+        "integral of cylinder_force xdot, input velocity: the hydraulics' side of the power bond",
     ),
     Output(
         "swept_compression_energy",
@@ -186,6 +197,7 @@ OUTPUTS = (
         "J",
         "integral of (e(p_A) A_p - e(p_B) A_r) dx: compression energy of the oil the piston sweeps (eq 4.23)",
     ),
+    Output("seal_friction_energy", 0.0, "J", "integral of seal_friction_force xdot (>= 0), the seals' loss"),
     Output("oil_compression_energy", 0.0, "J", "compression energy stored in the chambers, lines and pilot"),
     Output("accumulator_energy", 0.0, "J", "energy stored in the accumulator (gas and oil)"),
 )

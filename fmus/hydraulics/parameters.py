@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..common import oil_properties
+from ..common import oil_properties, seal_friction
 
 __all__ = [
     "PARAMETERS",
@@ -229,6 +229,43 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         1.0,
         "hose volume between POCV and cylinder, B side",
         "not in the thesis",
+    ),
+    # --- the cylinder's seal friction (fmus/common/seal_friction.py), taken from the force on the rod ---
+    ParameterSpec(
+        "seal_friction_preload",
+        seal_friction.PRELOAD_FORCE,
+        "N",
+        0.0,
+        500.0,
+        "F_s0: the seals' Coulomb friction at zero pressure (their squeeze)",
+        "assumed, see docs/hydraulics.md",
+    ),
+    ParameterSpec(
+        "seal_friction_coefficient_A",
+        seal_friction.PRESSURE_COEFFICIENT_A,
+        "N/Pa",
+        0.0,
+        5.0e-5,
+        "k_A: the seals' Coulomb friction per pascal in chamber A (2 N/bar)",
+        "assumed, see docs/hydraulics.md",
+    ),
+    ParameterSpec(
+        "seal_friction_coefficient_B",
+        seal_friction.PRESSURE_COEFFICIENT_B,
+        "N/Pa",
+        0.0,
+        5.0e-5,
+        "k_B: the seals' Coulomb friction per pascal in chamber B (2 N/bar)",
+        "assumed, see docs/hydraulics.md",
+    ),
+    ParameterSpec(
+        "seal_friction_threshold_velocity",
+        seal_friction.THRESHOLD_VELOCITY,
+        "m/s",
+        1.0e-4,
+        1.0e-2,
+        "v_band: half width of the friction's linear band around v = 0 (eq 4.32's band at the piston)",
+        "assumed, see docs/hydraulics.md",
     ),
     # --- pump lines (figure 4.3) ---
     ParameterSpec(
@@ -592,6 +629,10 @@ DEAD_VOLUME_A = _INDEX["dead_volume_A"]
 DEAD_VOLUME_B = _INDEX["dead_volume_B"]
 HOSE_VOLUME_A = _INDEX["hose_volume_A"]
 HOSE_VOLUME_B = _INDEX["hose_volume_B"]
+SEAL_FRICTION_PRELOAD = _INDEX["seal_friction_preload"]
+SEAL_FRICTION_COEFFICIENT_A = _INDEX["seal_friction_coefficient_A"]
+SEAL_FRICTION_COEFFICIENT_B = _INDEX["seal_friction_coefficient_B"]
+SEAL_FRICTION_THRESHOLD_VELOCITY = _INDEX["seal_friction_threshold_velocity"]
 PUMP_LINE_VOLUME_A = _INDEX["pump_line_volume_A"]
 PUMP_LINE_VOLUME_B = _INDEX["pump_line_volume_B"]
 PILOT_VOLUME = _INDEX["pilot_volume"]

@@ -9,10 +9,10 @@ The model state is one float64 array (``STATE_SIZE`` values):
     0-6    the circuit states (circuit.py: p_A, p_B, p_PA, p_PB, p_acc, p_3/2, x_v)
     7-10   the energy integrals (energy.py)
     11-12  motor speed omega [rad/s] and acceleration alpha [rad/s^2]
-    13-27  the energy audit's integrals (energy_audit.py; the last, the proportional valve's, stays 0 in the
+    13-28  the energy audit's integrals (energy_audit.py; the last, the proportional valve's, stays 0 in the
            pump-controlled crane)
-    28     the piston position [m] where the last step left it, x_k + xdot_k h (for the stored energy)
-    29     the valve-controlled crane's supply pressure p_S [Pa] over the coming step (its load-sensing
+    29     the piston position [m] where the last step left it, x_k + xdot_k h (for the stored energy)
+    30     the valve-controlled crane's supply pressure p_S [Pa] over the coming step (its load-sensing
            supply's state, load_sensing.py; ``supply_pressure`` with a constant-pressure supply)
 
 plus, with an input delay, the history of the speed reference. Inputs are held over a communication step
@@ -29,7 +29,6 @@ import numpy as np
 from numba import njit
 
 from . import circuit, energy, energy_audit, load_sensing
-from .chambers import cylinder_force
 from .circuit import STATE_COUNT
 from .energy import ENERGY_COUNT, powers
 from .energy_audit import AUDIT_COUNT, position_jump_energy, stored_energies
@@ -49,6 +48,7 @@ from .parameters import (
     parameter_array,
 )
 from .proportional_valve import valve_operating_point
+from .seal_friction import rod_force, seal_friction_force
 
 __all__ = [
     "OUTPUT_NAMES",
@@ -91,6 +91,7 @@ OUTPUT_NAMES = (
     "pressure_pilot",
     "spool_position",
     "motor_acceleration",
+    "seal_friction_force",
     *energy_audit.AUDIT_NAMES,
     *energy_audit.STORED_ENERGY_NAMES,
 )
@@ -115,13 +116,13 @@ class HydraulicsStepError(RuntimeError):
 
 
 @njit(cache=True)
-def write_outputs(state, parameters, outputs):
+def write_outputs(state, parameters, velocity, outputs):
     """Fill ``outputs`` (in the order of OUTPUT_NAMES, VALVE_OUTPUT_NAMES in the valve-controlled crane) from
-    the model state."""
+    the model state and the piston velocity [m/s] of the last step's input (the seals' friction)."""
     y = state[:STATE_COUNT]
     speed = state[MOTOR_SPEED]
     shaft, power_A, power_B = powers(y, speed, parameters)
-    outputs[0] = cylinder_force(y[circuit.PRESSURE_A], y[circuit.PRESSURE_B], parameters)
+    outputs[0] = rod_force(velocity, y[circuit.PRESSURE_A], y[circuit.PRESSURE_B], parameters)
     outputs[1] = y[circuit.PRESSURE_A]
     outputs[2] = y[circuit.PRESSURE_B]
     outputs[3] = y[circuit.PRESSURE_PUMP_A]
@@ -136,6 +137,7 @@ def write_outputs(state, parameters, outputs):
     outputs[14] = y[circuit.PRESSURE_PILOT]
     outputs[15] = y[circuit.SPOOL_POSITION]
     outputs[16] = state[MOTOR_ACCELERATION]
+    outputs[17] = seal_friction_force(velocity, y[circuit.PRESSURE_A], y[circuit.PRESSURE_B], parameters)
     for k in range(_AUDIT_OUTPUT_COUNT):
         outputs[_AUDIT_OUTPUT + k] = state[AUDIT_OFFSET + k]
     oil, accumulator = stored_energies(y, state[PISTON_POSITION], parameters)
@@ -224,7 +226,7 @@ def advance_kernel(
             state[SUPPLY_PRESSURE_NOW], set_point, step_size, parameters
         )
         step_parameters[SUPPLY_PRESSURE] = state[SUPPLY_PRESSURE_NOW]
-    write_outputs(state, step_parameters, outputs)
+    write_outputs(state, step_parameters, velocity, outputs)
     return 0
 
 
@@ -337,7 +339,7 @@ class HydraulicsModel:
         self._change_times = np.zeros(2)
         self._change_references = np.zeros(2)
         self.state[SUPPLY_PRESSURE_NOW] = settled_supply_pressure(self.state, self.parameters)
-        write_outputs(self.state, kernel_parameters(self.state, self.parameters), self.outputs)
+        write_outputs(self.state, kernel_parameters(self.state, self.parameters), 0.0, self.outputs)
 
     # ------------------------------------------------------------------------------------------------
     def _check_initial_state(self) -> None:

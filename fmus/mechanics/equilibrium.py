@@ -40,7 +40,8 @@ def static_spring_angle(boom_angle: float, parameters: BoomParameters) -> float:
 def static_cylinder_force(
     boom_angle: float, parameters: BoomParameters, boom_angular_velocity: float = 0.0
 ) -> float:
-    """Cylinder force [N] that balances gravity and friction at theta1 [rad] moving at theta_dot_1 [rad/s].
+    """Force on the rod [N] that balances gravity and the pivot's friction at theta1 [rad] moving at
+    theta_dot_1 [rad/s] (the cylinder seals' friction is the hydraulics', fmus/common/seal_friction.py).
 
     The spring is at its static deflection and the motion is steady (no acceleration, no Coriolis terms,
     which are of second order in the small theta2). With the default theta_dot_1 = 0 this is the force that

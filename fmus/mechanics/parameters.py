@@ -23,9 +23,12 @@ from typing import Any
 
 import numpy as np
 
+from ..common import seal_friction
 from ..common.boom_geometry import BoomGeometry
 
 __all__ = [
+    "IDENTIFIED_COULOMB_TORQUE_NEGATIVE",
+    "IDENTIFIED_COULOMB_TORQUE_POSITIVE",
     "INERTIA_MODELS",
     "LINK2_FIELDS",
     "TABULATED_LINK2_CENTER_OF_MASS",
@@ -37,6 +40,13 @@ __all__ = [
 INERTIA_MODELS = ("thesis", "physical")
 THESIS_BALLAST_MASS = 320.0  # M_4 [kg] = 4 x 76 kg + 16 kg (eq B.5)
 TABULATED_LINK2_CENTER_OF_MASS = 0.135  # l_cm2 [m] of appendix A (eq B.10) with M_4 = 320 kg; model notes 12
+IDENTIFIED_COULOMB_TORQUE_NEGATIVE = 650.0  # tau_cou,N [N m] of eq 4.32 (appendix A): boom and cylinder
+IDENTIFIED_COULOMB_TORQUE_POSITIVE = 700.0  # tau_cou,P [N m] of eq 4.32 (appendix A): boom and cylinder
+# The seals' part of them (fmus/common/seal_friction.py): their Coulomb force at the identification pressures
+# times the lever arm there; the pivot keeps the rest (docs/mechanics.md, "Friction").
+_SEAL_COULOMB_TORQUE = seal_friction.identified_seal_torque(
+    float(BoomGeometry().position_per_angle(seal_friction.IDENTIFICATION_BOOM_ANGLE))
+)
 # The BoomParameters fields that follow from the ballast stack (BeamDimensions.link2_parameters).
 LINK2_FIELDS = ("link2_mass", "link2_center_of_mass", "link2_inertia", "link2_centroidal_inertia")
 
@@ -183,7 +193,9 @@ class BoomParameters:
         spring_stiffness: k_s [N m/rad] (3e7; a torsional stiffness, model notes item 12).
         spring_damping: B_s [N m s/rad] (1e4, model notes item 14).
         gravity: g [m/s^2] (9.81; appendix A's 9.2 is a typo, model notes item 12).
-        coulomb_torque_negative, coulomb_torque_positive: tau_cou,N and tau_cou,P [N m] (650, 700; eq 4.32).
+        coulomb_torque_negative, coulomb_torque_positive: the pivot's Coulomb torques [N m]: eq 4.32's
+            tau_cou,N and tau_cou,P (650, 700) less the cylinder seals' part at the identification point,
+            130.6 N m (519.4, 569.4; fmus/common/seal_friction.py).
         viscous_coefficient_negative, viscous_coefficient_positive: B_omega,N and B_omega,P [N m s/rad]
             (2300 each; eq 4.32).
         friction_threshold_velocity: theta_dot_thres [rad/s] of the linear band (5e-4, model notes item 14).
@@ -206,8 +218,8 @@ class BoomParameters:
     spring_stiffness: float = 3.0e7
     spring_damping: float = 1.0e4
     gravity: float = 9.81
-    coulomb_torque_negative: float = 650.0
-    coulomb_torque_positive: float = 700.0
+    coulomb_torque_negative: float = IDENTIFIED_COULOMB_TORQUE_NEGATIVE - _SEAL_COULOMB_TORQUE
+    coulomb_torque_positive: float = IDENTIFIED_COULOMB_TORQUE_POSITIVE - _SEAL_COULOMB_TORQUE
     viscous_coefficient_negative: float = 2300.0
     viscous_coefficient_positive: float = 2300.0
     friction_threshold_velocity: float = 5.0e-4

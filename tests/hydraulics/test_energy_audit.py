@@ -59,7 +59,8 @@ def _driven_cycle(overrides: dict[str, float] | None = None, duration: float = 1
 
 
 def _circuit_residual(change: dict[str, float]) -> float:
-    """K_V dp omega less every loss, the cylinder's work and the stored energy's change, plus P_swept."""
+    """K_V dp omega less every loss (the seals' too), the rod's work and the stored energy's change, plus
+    P_swept."""
     shaft = change["motor_energy_delivered"] - change["motor_energy_recovered"]
     throttling = sum(value for name, value in change.items() if name.endswith("_throttling_energy"))
     return (
@@ -67,6 +68,7 @@ def _circuit_residual(change: dict[str, float]) -> float:
         - change["pump_leakage_energy"]
         - throttling
         - change["cylinder_hydraulic_energy"]
+        - change["seal_friction_energy"]
         + change["swept_compression_energy"]
         - change["oil_compression_energy"]
         - change["accumulator_energy"]

@@ -12,7 +12,8 @@ the balance's residual, so each is held to its own physics.
   pumping, K_V omega (2 - eta_p) while the load drives it as a motor); the valve-controlled crane's supply
   pump likewise (its shaft power is the delivered power plus its losses). rel 1e-12.
 * Over random states (a seeded generator: the same 4000 states every run) of both cranes with every loss
-  parameter drawn from its declared range: every loss rate of the audit is >= 0.
+  parameter drawn from its declared range: every loss rate of the audit is >= 0 (the seals' friction too,
+  with the piston moving and within the seals' band).
 """
 
 from __future__ import annotations
@@ -57,6 +58,7 @@ LOSSES = (
     "orifice_throttling_energy",
     "directional_valve_throttling_energy",
     "proportional_valve_throttling_energy",
+    "seal_friction_energy",
 )
 """The audit's loss integrals: each one's rate must be >= 0 at every state."""
 
@@ -227,6 +229,10 @@ LOSS_PARAMETERS = (
     "motor_friction_torque",
     "converter_efficiency",
     "drive_regeneration_share",
+    "seal_friction_preload",
+    "seal_friction_coefficient_A",
+    "seal_friction_coefficient_B",
+    "seal_friction_threshold_velocity",
 )
 SPECS = {spec.name: spec for spec in (*PARAMETERS, *VALVE_CONTROL_PARAMETERS)}
 
@@ -234,8 +240,8 @@ SPECS = {spec.name: spec for spec in (*PARAMETERS, *VALVE_CONTROL_PARAMETERS)}
 @pytest.mark.parametrize("line_supply", [0.0, 1.0])  # the pump-controlled crane, the valve-controlled one
 def test_every_loss_rate_is_non_negative_at_random_states(line_supply):
     """4000 states: pressures from the cavitation floor to 300 bar at each node, the spool anywhere, the
-    speed within +-3000 rpm, the piston within +-0.2 m/s, and every loss parameter (and the supply pressure)
-    uniform in its declared range."""
+    speed within +-3000 rpm, the piston within +-0.2 m/s and within the seals' band, and every loss parameter
+    (and the supply pressure) uniform in its declared range."""
     generator = np.random.default_rng(34)
     speed_limit = SPECS["motor_speed_limit"].default
     for _ in range(2000):
@@ -251,9 +257,13 @@ def test_every_loss_rate_is_non_negative_at_random_states(line_supply):
         y = np.empty(STATE_COUNT)
         y[:6] = generator.uniform(-1 * BAR, 300 * BAR, size=6)
         y[6] = generator.uniform(0.0, 1.0)
-        for speed in (generator.uniform(-speed_limit, speed_limit), 0.0):
+        band = values["seal_friction_threshold_velocity"]
+        velocities = (generator.uniform(-0.2, 0.2), generator.uniform(-band, band))
+        for speed, velocity in zip(
+            (generator.uniform(-speed_limit, speed_limit), 0.0), velocities, strict=True
+        ):
             audit = np.zeros(AUDIT_COUNT)
-            accumulate_audit(audit, 1.0, y, speed, generator.uniform(-0.2, 0.2), parameters)
+            accumulate_audit(audit, 1.0, y, speed, velocity, parameters)
             for name in LOSSES:
                 assert audit[AUDIT[name]] >= 0.0, (name, values, y.tolist(), speed)
             assert audit[AUDIT["electrical_energy_input"]] >= 0.0

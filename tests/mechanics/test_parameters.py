@@ -106,8 +106,10 @@ def test_static_spring_deflection() -> None:
 
 
 def test_static_force_at_the_linearisation_point() -> None:
-    # Rising slowly at theta_dot_10: p_A0 = 75.1 bar (model notes; thesis 75.2 bar), within 1 %
-    moving = static_cylinder_force(THETA10, THESIS, THETA_DOT10)
+    # Rising slowly at theta_dot_10: p_A0 = 75.1 bar (model notes; thesis 75.2 bar), within 1 %, with the
+    # cylinder seals' 256.2 N there (100 N + 2 N/bar (75.1 + 3) bar, fmus/common/seal_friction.py) on top
+    # of the force on the rod, which meets the pivot's share of eq 4.32
+    moving = static_cylinder_force(THETA10, THESIS, THETA_DOT10) + 256.2
     assert relative(moving / PISTON_AREA, 75.1e5) < 1e-2
     # At rest the friction band gives no torque: gravity alone, 70.8 bar
     holding = static_cylinder_force(THETA10, THESIS)
