@@ -80,7 +80,7 @@ CRANE_INTERFACE: dict[str, tuple[ContractVariable, ...]] = {
             "output",
             "Real",
             "N",
-            "force of the oil on the piston, p_A A_p - p_B A_r, positive extending",
+            "force on the rod: the oil's p_A A_p - p_B A_r less the seals' friction, positive extending",
         ),
         _V("pressure_A", "output", "Real", "Pa", "piston-side chamber pressure (gauge)"),
         _V("pressure_B", "output", "Real", "Pa", "rod-side chamber pressure (gauge)"),

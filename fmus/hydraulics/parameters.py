@@ -262,9 +262,10 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         "seal_friction_threshold_velocity",
         seal_friction.THRESHOLD_VELOCITY,
         "m/s",
-        1.0e-4,
+        2.5e-4,
         1.0e-2,
-        "v_band: half width of the friction's linear band around v = 0 (eq 4.32's band at the piston)",
+        "v_band: half width of the friction's linear band around v = 0 (eq 4.32's band at the piston; no "
+        "narrower, the explicit coupling's limit at 1 ms)",
         "assumed, see docs/hydraulics.md",
     ),
     # --- pump lines (figure 4.3) ---

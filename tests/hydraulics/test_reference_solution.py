@@ -28,6 +28,7 @@ from fmus.hydraulics.motor import (
     plan_motor_motion,
 )
 from fmus.hydraulics.parameters import parameter_array
+from fmus.hydraulics.seal_friction import rod_force
 from fmus.hydraulics.simulation import ENERGY_OFFSET, MOTOR_ACCELERATION, MOTOR_SPEED
 
 STEP = 1.0e-3
@@ -175,7 +176,8 @@ def run_radau(parameters, initial, inputs):
         assert solution.success, solution.message
         y = solution.y[:, -1]
         speed, acceleration = motor_state_at(segments, count, start + STEP, parameters)
-        results[k, 0] = y[circuit.PRESSURE_A] * 0.0033 - y[circuit.PRESSURE_B] * 0.0024
+        # the force on the rod: eq 4.28 less the seals' friction at the step's input velocity
+        results[k, 0] = rod_force(velocity, y[circuit.PRESSURE_A], y[circuit.PRESSURE_B], parameters)
         results[k, 1:6] = y[:5]
         results[k, 6:] = y[size:]
     return results

@@ -144,7 +144,9 @@ def test_the_pivot_keeps_the_thesis_coulomb_torque_less_the_seals_part_at_the_id
     assert np.all(np.array(pivot[:2]) > 0.0)
 
 
-def _coupled_hold(seal: dict[str, float], kick: float, steps: int = 2000) -> dict[str, np.ndarray]:
+def _coupled_hold(
+    seal: dict[str, float], kick: float, inertia_model: str = "thesis", steps: int = 2000
+) -> dict[str, np.ndarray]:
     """The hold (POCVs closed, motor at rest) of the hydraulics and the mechanics coupled as the master does,
     explicitly at 1 ms: the mechanics step under the hydraulics' last force, the hydraulics under the
     mechanics' new position and velocity (so the seals see a velocity a step old). The boom starts at
@@ -154,7 +156,7 @@ def _coupled_hold(seal: dict[str, float], kick: float, steps: int = 2000) -> dic
     from fmus.mechanics import BoomMechanics, BoomParameters
 
     force = rest_holding_force()
-    boom = BoomMechanics(BoomParameters())
+    boom = BoomMechanics(BoomParameters(inertia_model=inertia_model))
     boom.start(-0.3, kick)
     outputs = boom.outputs()
     hydraulics_parameters = parameter_array(seal)
@@ -179,21 +181,25 @@ SEALS_OFF = {
     "seal_friction_coefficient_A": 0.0,
     "seal_friction_coefficient_B": 0.0,
 }
-STEEPEST_BAND = {  # the declared ranges' steepest band: F_C / v_band = 8.7e6 N s/m at the hold's pressures
+STEEPEST_BAND = {  # the declared ranges' steepest band: F_C / v_band = 3.5e6 N s/m at the hold's pressures
     "seal_friction_preload": 500.0,
     "seal_friction_coefficient_A": 5.0e-5,
     "seal_friction_coefficient_B": 5.0e-5,
-    "seal_friction_threshold_velocity": 1.0e-4,
+    "seal_friction_threshold_velocity": 2.5e-4,
 }
 
 
-@pytest.mark.parametrize("seal", [{}, STEEPEST_BAND], ids=["defaults", "steepest-band"])
-def test_the_explicit_coupling_holds_the_boom_without_chatter_or_drift(seal):
+@pytest.mark.parametrize(
+    "seal, inertia_model",
+    [({}, "thesis"), ({}, "physical"), (STEEPEST_BAND, "thesis"), (STEEPEST_BAND, "physical")],
+    ids=["defaults", "defaults-physical", "steepest-band", "steepest-band-physical"],
+)
+def test_the_explicit_coupling_holds_the_boom_without_chatter_or_drift(seal, inertia_model):
     """2 s of the hold after a kick of 2e-4 rad/s (0.1 mm/s of piston, inside the band): the seals' force
     never changes its sign two steps in a row (no chatter), the motion dies out (below 1 um/s in the last
     0.5 s), and the piston ends within 0.1 um of where it ends without the seals (no drift of their own)."""
-    held = _coupled_hold(seal, 2.0e-4)
-    without = _coupled_hold(SEALS_OFF, 2.0e-4)
+    held = _coupled_hold(seal, 2.0e-4, inertia_model)
+    without = _coupled_hold(SEALS_OFF, 2.0e-4, inertia_model)
     signs = np.sign(held["seal"])
     flips = signs[1:] * signs[:-1] < 0.0
     assert not np.any(flips[1:] & flips[:-1])
