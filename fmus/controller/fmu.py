@@ -20,8 +20,7 @@ from .rig_constants import SAMPLE_TIME
 from .supervisor import ControllerError, ControllerSettings, Measurements, Supervisor
 
 # the outputs, in the order of their declarations, are the first fields of the supervisor's command vector
-# (supervisor.Commands); the flow gain estimates after them are no outputs (their columns would change every
-# recorded run's results.csv, also with the estimate off)
+# (supervisor.Commands)
 assert tuple(output.name for output in OUTPUTS) == tuple(OUTPUT_FIELDS)
 assert tuple(OUTPUT_FIELDS.values()) == COMMAND_FIELDS[: len(OUTPUTS)]
 _OUTPUT_COUNT = len(OUTPUTS)
@@ -44,7 +43,7 @@ class CraneController(CraneFmu):
 
     sample_time = SAMPLE_TIME
     maximum_step_size = 1.0  # [s] 1000 samples; longer steps are refused
-    model_version = "4"  # 4: the state holds the flow gain estimates and their volume window
+    model_version = "5"  # 5: the state holds the trajectory's clock lag and rate (4: the flow gain estimates)
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)

@@ -158,6 +158,15 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         "assumed, see docs",
     ),
     ParameterSpec(
+        "pump_pressure_friction_coefficient",
+        0.02,
+        "1",
+        0.0,
+        0.2,
+        "C_f: loss torque per ideal torque K_V |dp| (sliding pairs pressed by the pressure)",
+        "assumed, see docs: the Coulomb term C_f V dp of Wilson's and McCandlish-Dorey's pump loss models",
+    ),
+    ParameterSpec(
         "motor_copper_loss_coefficient",
         1.0,
         "W/(N.m)2",
@@ -194,6 +203,15 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         "assumed, see docs",
     ),
     ParameterSpec(
+        "converter_no_load_power",
+        30.0,
+        "W",
+        0.0,
+        1000.0,
+        "P_0: the converter's no-load loss (control electronics, fan, DC link), drawn while it is enabled",
+        "assumed, see docs: 0.3 % of a 10 kW converter",
+    ),
+    ParameterSpec(
         "drive_regeneration_share",
         1.0,
         "1",
@@ -201,6 +219,15 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         1.0,
         "share of the braking power fed back (1: regenerative drive, 0: all in the brake resistor)",
         "assumed, see docs",
+    ),
+    ParameterSpec(
+        "drive_rotor_inertia",
+        3.0e-3,
+        "kg.m2",
+        0.0,
+        0.1,
+        "J_rotor: the motor's rotor with the pump's rotating group; the drive delivers J_rotor alpha besides",
+        "assumed, see docs: a 70 mm-frame servo motor of 20-30 N m as the rig's MSK071E (thesis 2.1)",
     ),
     # --- cylinder (section 4.2.4, appendix A) ---
     ParameterSpec("piston_area", 0.0033, "m2", 1.0e-5, 1.0, "A_p: piston-side area", "appendix A"),
@@ -623,6 +650,9 @@ MOTOR_IRON_LOSS = _INDEX["motor_iron_loss_coefficient"]
 MOTOR_FRICTION_TORQUE = _INDEX["motor_friction_torque"]
 CONVERTER_EFFICIENCY = _INDEX["converter_efficiency"]
 DRIVE_REGENERATION_SHARE = _INDEX["drive_regeneration_share"]
+CONVERTER_NO_LOAD_POWER = _INDEX["converter_no_load_power"]
+DRIVE_ROTOR_INERTIA = _INDEX["drive_rotor_inertia"]
+PUMP_PRESSURE_FRICTION = _INDEX["pump_pressure_friction_coefficient"]
 PISTON_AREA = _INDEX["piston_area"]
 ROD_SIDE_AREA = _INDEX["rod_side_area"]
 CYLINDER_STROKE = _INDEX["cylinder_stroke"]
@@ -674,7 +704,7 @@ LOAD_SENSING_TIME_CONSTANT = _INDEX["load_sensing_time_constant"]
 
 
 def default_parameters() -> dict[str, float]:
-    """The default value of every entry of the parameter array, by name (both tables)."""
+    """The default value of every entry of the parameter array, by name (every table)."""
     return {spec.name: spec.default for spec in _ALL_PARAMETERS}
 
 

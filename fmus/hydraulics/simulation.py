@@ -9,10 +9,10 @@ The model state is one float64 array (``STATE_SIZE`` values):
     0-6    the circuit states (circuit.py: p_A, p_B, p_PA, p_PB, p_acc, p_3/2, x_v)
     7-10   the energy integrals (energy.py)
     11-12  motor speed omega [rad/s] and acceleration alpha [rad/s^2]
-    13-28  the energy audit's integrals (energy_audit.py; the last, the proportional valve's, stays 0 in the
+    13-31  the energy audit's integrals (energy_audit.py; the last, the proportional valve's, stays 0 in the
            pump-controlled crane)
-    29     the piston position [m] where the last step left it, x_k + xdot_k h (for the stored energy)
-    30     the valve-controlled crane's supply pressure p_S [Pa] over the coming step (its load-sensing
+    32     the piston position [m] where the last step left it, x_k + xdot_k h (for the stored energy)
+    33     the valve-controlled crane's supply pressure p_S [Pa] over the coming step (its load-sensing
            supply's state, load_sensing.py; ``supply_pressure`` with a constant-pressure supply)
 
 plus, with an input delay, the history of the speed reference. Inputs are held over a communication step
@@ -52,6 +52,7 @@ from .seal_friction import rod_force, seal_friction_force
 
 __all__ = [
     "OUTPUT_NAMES",
+    "SHARED_OUTPUT_NAMES",
     "STATE_SIZE",
     "VALVE_OUTPUT_NAMES",
     "HydraulicsInputError",
@@ -76,7 +77,7 @@ MAXIMUM_STEP_SIZE = 1.0
 VELOCITY_LIMIT = 5.0
 """[m/s] largest accepted piston speed (the pump's 3000 rpm give about 0.15 m/s)."""
 
-OUTPUT_NAMES = (
+SHARED_OUTPUT_NAMES = (
     "cylinder_force",
     "pressure_A",
     "pressure_B",
@@ -95,16 +96,20 @@ OUTPUT_NAMES = (
     *energy_audit.AUDIT_NAMES,
     *energy_audit.STORED_ENERGY_NAMES,
 )
+"""The outputs both cranes have, first in their tables."""
+OUTPUT_NAMES = SHARED_OUTPUT_NAMES
+"""The pump-controlled crane's outputs."""
 VALVE_OUTPUT_NAMES = (
-    *OUTPUT_NAMES,
+    *SHARED_OUTPUT_NAMES,
     "proportional_valve_opening",
     "supply_flow",
     *energy_audit.VALVE_AUDIT_NAMES,
+    "pressure_supply",
 )
-"""The valve-controlled crane's outputs: the pump-controlled crane's, then the valve's own."""
-_AUDIT_OUTPUT = OUTPUT_NAMES.index(energy_audit.AUDIT_NAMES[0])
+"""The valve-controlled crane's outputs: the shared ones, then the valve's and its supply's own."""
+_AUDIT_OUTPUT = SHARED_OUTPUT_NAMES.index(energy_audit.AUDIT_NAMES[0])
 _AUDIT_OUTPUT_COUNT = len(energy_audit.AUDIT_NAMES)
-_OUTPUT_COUNT = len(OUTPUT_NAMES)
+_OUTPUT_COUNT = len(SHARED_OUTPUT_NAMES)
 
 
 class HydraulicsInputError(ValueError):
@@ -154,6 +159,7 @@ def write_outputs(state, parameters, velocity, outputs):
         outputs[_OUTPUT_COUNT] = opening
         outputs[_OUTPUT_COUNT + 1] = supply_flow
         outputs[_OUTPUT_COUNT + 2] = state[AUDIT_OFFSET + energy_audit.PROPORTIONAL_VALVE_THROTTLING]
+        outputs[_OUTPUT_COUNT + 3] = state[SUPPLY_PRESSURE_NOW]
 
 
 @njit(cache=True)
@@ -512,7 +518,7 @@ class ValveHydraulicsModel(HydraulicsModel):
     """The valve-controlled crane's hydraulics (proportional_valve.py, docs/valve-control.md): the same
     circuit, inputs and outputs, with a proportional valve from a constant-pressure supply in the pump's
     place; the speed reference stands for the flow demand K_V eta_p omega. Its further outputs are
-    VALVE_OUTPUT_NAMES' last three. ``supply_mode`` chooses the supply: constant pressure (the default) or
+    VALVE_OUTPUT_NAMES' last four. ``supply_mode`` chooses the supply: constant pressure (the default) or
     load sensing (load_sensing.py)."""
 
     line_supply = VALVE_CONTROLLED
