@@ -4,10 +4,10 @@
 files on Dask (``crane_scenarios/scenarios/sweeps/energy-sensitivity-*.toml``, each a ``[one_at_a_time]``
 design, docs/sweep.md): the benchmark with each crane (the pump-controlled rig, the valve-controlled crane
 with its constant-pressure supply, and with its load-sensing supply) at the defaults and with each assumed
-loss parameter of the drive and the pump (parameters.py, source "assumed") halved and doubled one at a
-time, in the three cranes alike (the valve cranes' supply pump and drive use the same models); an
-efficiency has its loss 1 - eta halved and doubled. Each sweep writes ``DIR/CRANE/sweep.csv`` and skips its
-complete runs on a rerun.
+loss parameter of the drive, the pump and the cylinder's seals (parameters.py, source "assumed") halved
+and doubled one at a time, in the three cranes alike (the valve cranes' supply pump and drive use the same
+models); an efficiency has its loss 1 - eta halved and doubled. Each sweep writes ``DIR/CRANE/sweep.csv``
+and skips its complete runs on a rerun.
 
 The regeneration share is the other choice the comparison rests on and is not a loss coefficient: the
 pump-controlled crane's net electrical energy without regeneration (``drive_regeneration_share`` = 0, a
@@ -53,25 +53,30 @@ CRANE_LABELS = {
 VALVE_CRANES = ("valve", "load_sensing")
 FACTORS = (0.5, 2.0)
 """Each assumed loss halved and doubled."""
+SEAL_PARAMETERS = ("seal_friction_preload", "seal_friction_coefficient_A", "seal_friction_coefficient_B")
+"""The seals' assumed friction, F_s0, k_A and k_B (fmus/common/seal_friction.py); the band v_band shapes the
+friction at rest and is no loss coefficient. The pivot's Coulomb torques are held at their defaults while
+these move (docs/valve-control.md)."""
 LOSS_PARAMETERS = tuple(
     spec.name
     for spec in PARAMETERS
     if spec.source.startswith("assumed")
     and spec.name != "drive_regeneration_share"
     and spec.name.startswith(("pump_", "motor_", "converter_", "drive_"))
-)
-"""The assumed loss parameters of the drive and the pump (parameters.py), in the table's order: the rotor's
-inertia among them (its J_rotor alpha passes through the drive's losses)."""
+) + SEAL_PARAMETERS
+"""The assumed loss parameters of the drive and the pump (parameters.py), then the seals', in the table's
+order: the rotor's inertia among them (its J_rotor alpha passes through the drive's losses)."""
 _DEFAULTS = {spec.name: spec.default for spec in PARAMETERS}
 LOSS_GROUPS = {
     "drive": ("motor", "converter", "converter_no_load", "brake_resistor"),
     "pump": ("pump_friction", "pump_pressure_friction", "pump_leakage"),
     "proportional valve": ("proportional_valve",),
+    "cylinder seals": ("seal_friction",),
     "rig valves": ("pocv", "check_valves", "relief_valves", "orifice", "directional_valve"),
     "boom": ("boom_friction", "boom_damping"),
 }
 """The losses of the energy balance (crane_scenarios/energy_balance.py) in the figure's groups."""
-GROUP_COLOURS = ("tab:blue", "tab:orange", "tab:purple", "tab:gray", "tab:olive", "tab:cyan")
+GROUP_COLOURS = ("tab:blue", "tab:orange", "tab:purple", "tab:brown", "tab:gray", "tab:olive", "tab:cyan")
 """The loss groups' and the fed-back energy's colours (the tornado's green and red are its factors')."""
 
 

@@ -114,6 +114,7 @@ LOSS_GROUPS = {
         "pump_leakage",
     ),
     "proportional valve": ("proportional_valve",),
+    "cylinder seals (friction)": ("seal_friction",),
     "rig valves (POCVs, check, relief, orifice, 3/2)": (
         "pocv",
         "check_valves",

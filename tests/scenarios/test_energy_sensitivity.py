@@ -1,6 +1,6 @@
 """The energy sensitivity (crane_scenarios/energy_sensitivity.py): its three sweep files' one-at-a-time
 design against the parameters' defaults, and its table from sweep rows; the runs themselves are
-docs/valve-control.md's (57 benchmark runs)."""
+docs/valve-control.md's (75 benchmark runs)."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ from fmus.hydraulics.parameters import PARAMETERS, parameter_array
 DEFAULTS = {spec.name: spec.default for spec in PARAMETERS}
 
 
-def test_every_assumed_loss_coefficient_of_the_drive_and_pump_is_varied():
+def test_every_assumed_loss_coefficient_of_the_drive_pump_and_seals_is_varied():
     assert set(LOSS_PARAMETERS) == {
         "pump_viscous_friction_coefficient",
         "pump_coulomb_friction_torque",
@@ -33,6 +33,9 @@ def test_every_assumed_loss_coefficient_of_the_drive_and_pump_is_varied():
         "converter_efficiency",
         "converter_no_load_power",
         "drive_rotor_inertia",
+        "seal_friction_preload",
+        "seal_friction_coefficient_A",
+        "seal_friction_coefficient_B",
     }
 
 
