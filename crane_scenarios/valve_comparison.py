@@ -215,10 +215,12 @@ def markdown_tables(rows: Sequence[dict[str, Any]]) -> str:
     energy with a brake resistor (``drive_regeneration_share`` = 0) is the energy drawn: the audit does not
     feed back into the motion, so the braking energy a regenerative drive feeds back is burnt instead
     (tests/hydraulics/test_energy_audit.py); the losses are the regenerative drive's."""
+    group_columns = [group.split(" (")[0] for group in LOSS_GROUPS]  # "pump (friction, ...)": "pump"
     lines = [
-        "| run | net electrical, regenerative | net electrical, brake resistor | fed back | drive | pump "
-        "| proportional valve | rig valves | boom | stored change | balance residual |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| run | net electrical, regenerative | net electrical, brake resistor | fed back | "
+        + " | ".join(group_columns)
+        + " | stored change | balance residual |",
+        "|---" * (len(group_columns) + 6) + "|",
     ]
     for row in rows:
         groups = [_number(row[group] / 1e3, 2) for group in LOSS_GROUPS]
