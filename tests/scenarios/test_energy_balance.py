@@ -82,7 +82,7 @@ def test_while_the_pocvs_hold_the_loads_energy_stays_and_the_motor_feeds_the_pum
     assert drawn > 50.0  # the pressure controller keeps the pump line up against its leakage
     assert change("hydraulics.pocv_throttling_energy") == 0.0  # nothing passes the POCVs
     # only the sealed cylinder works on the boom, less what its creep loses at the pivot and in the dampers
-    # (friction 2.4e-3 J over the hold; the rest measured 7.6e-11 J)
+    # (friction 1.8e-3 J over the hold; the rest measured 2.8e-11 J)
     boom_losses = change("mechanics.friction_energy") + change("mechanics.damping_energy")
     assert abs(load - (change("mechanics.cylinder_mechanical_energy") - boom_losses)) < 1e-9
     assert abs(load) < 1e-2 * drawn
@@ -98,8 +98,10 @@ def test_while_the_pocvs_hold_the_loads_energy_stays_and_the_motor_feeds_the_pum
         )
     )
     stored = change("hydraulics.oil_compression_energy") + change("hydraulics.accumulator_energy")
-    # the sealed chambers give their work to the boom: what they store changes by -F xdot + P_swept
-    chambers = -change("hydraulics.cylinder_hydraulic_energy") + change("hydraulics.swept_compression_energy")
+    # the sealed chambers give their work to the piston, the rod's and the seals' friction's: what they store
+    # changes by -(F_rod + F_s) xdot + P_swept
+    piston_work = change("hydraulics.cylinder_hydraulic_energy") + change("hydraulics.seal_friction_energy")
+    chambers = -piston_work + change("hydraulics.swept_compression_energy")
     assert shaft > 5.0
     assert abs(shaft - line_losses - (stored - chambers)) <= HOLD_TOLERANCE * shaft
     assert change("hydraulics.pump_leakage_energy") > 0.5 * shaft  # mostly the leakage
