@@ -3,9 +3,8 @@
 
 Pump leakage 1x-6.35x (thesis Table 5.1) x air in the oil 0.5-2 % x ballast 240-400 kg, the benchmark's robust
 controller told none of them. Required of every run: the whole hold cycle (hold, pressure build-up,
-reopening, move down, final rest) with no fallback. Required where the oil holds the model's 0.9 % of air or
-less: the chapter 3 hard demands. With 2 % air the demands are reported, not required (docs/sweep.md says what
-limits them).
+reopening, move down, final rest) with no fallback, and the chapter 3 hard demands (measured at most: mean
+0.55 mm, max 3.18 mm, drop at the reopening 0.81 mm, all at 6.35x leakage, 2 % air, 400 kg; docs/sweep.md).
 """
 
 from __future__ import annotations
@@ -15,9 +14,6 @@ import pytest
 from crane_scenarios.sweep import SWEEP_FOLDER, run_sweep_file
 
 pytestmark = [pytest.mark.slow, pytest.mark.duration(seconds=300)]
-
-AIR = "hydraulics.air_volume_fraction"
-
 
 def test_every_run_of_the_rig_spread_completes_its_cycle_without_a_fallback(
     crane_system, dask_scheduler, tmp_path
@@ -32,8 +28,6 @@ def test_every_run_of_the_rig_spread_completes_its_cycle_without_a_fallback(
         assert row["status"] == "ok", (values, row["error"])
         assert row["cycle_completed"] is True, (values, row["missing_stages"])
         assert row["fallbacks"] == [], (values, row["fallbacks"])
-        assert row["max_abs_position_error_mm"] < 10.0, values
-        if row[AIR] <= 0.009:
-            demands = {name: flag for name, flag in row.items() if name.startswith("demand_")}
-            assert row["demands_met"] is True, (values, demands)
+        demands = {name: flag for name, flag in row.items() if name.startswith("demand_")}
+        assert row["demands_met"] is True, (values, demands)
     assert (tmp_path / "rig-spread" / "sweep.png").stat().st_size > 0
