@@ -15,6 +15,7 @@ from crane_scenarios.sweep import SWEEP_FOLDER, run_sweep_file
 
 pytestmark = [pytest.mark.slow, pytest.mark.duration(seconds=300)]
 
+
 def test_every_run_of_the_rig_spread_completes_its_cycle_without_a_fallback(
     crane_system, dask_scheduler, tmp_path
 ):
