@@ -24,6 +24,7 @@ from typing import Any
 from master.algorithm import COUPLINGS
 from master.command_fields import COMMA_LIST, LIST, NEGATED_SWITCH, PAIRS, SWITCH, SWITCHES, CommandRecord
 from master.command_fields import option as _option
+from master.dcp.remote import MAX_LATE_STEPS
 from master.system import DCP_ROUTES
 
 RESULT_FORMATS = ("csv", "parquet")  # parquet: results.parquet beside results.csv
@@ -163,6 +164,13 @@ class RunOptions(CommandRecord):
         form=SWITCH,
         help="with --realtime: after an overrun, run the steps without waiting until on schedule again "
         "(without it the schedule moves by the overrun)",
+    )
+    dcp_max_late_steps: int = _option(
+        MAX_LATE_STEPS,
+        flag="--dcp-max-late-steps",
+        metavar="N",
+        help="with --realtime: the SRT steps in a row without new outputs from a DCP slave that the run "
+        "tolerates, each keeping the last values; one more fails the run (docs/dcp.md)",
     )
     plot: bool = _option(False, flag="--plot", form=SWITCH, help="also write PNG figures")
     progress: bool | None = _option(

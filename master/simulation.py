@@ -225,6 +225,11 @@ def _plan_run(system: str | Path, options: RunOptions, out_dir: str | Path | Non
     if out is not None:
         _check_output_folder(out)
     _check_results_format(options.results_format, file)
+    late = options.dcp_max_late_steps
+    if isinstance(late, bool) or not isinstance(late, int) or late < 0:
+        raise MasterError(
+            f"--dcp-max-late-steps must be a whole number of steps, at least 0, not {late!r}", file=file
+        )
     record_every = 1
     if options.output_interval is not None:
         record_every = steps_per_interval(
@@ -301,6 +306,7 @@ class _Run:
             link_options=link_options,
             dcp_route=options.dcp_route,
             leave_out=options.leave_out,
+            max_late_steps=options.dcp_max_late_steps,
         )
         self.stream: ResultStream | None = None
         try:

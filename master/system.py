@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from master.dcp.description import is_slave_description
-from master.dcp.remote import LinkOptions, load_dcp_slave
+from master.dcp.remote import MAX_LATE_STEPS, LinkOptions, load_dcp_slave
 from master.errors import MasterError
 from master.fmu_cache import unpack_fmu
 from master.observer import Column
@@ -152,6 +152,7 @@ class System:
         link_options: LinkOptions | None = None,
         dcp_route: str = DCP_ROUTES[0],
         leave_out: Sequence[str] = (),
+        max_late_steps: int = MAX_LATE_STEPS,
     ) -> None:
         self.structure = structure
         self.file = str(structure.file)
@@ -159,6 +160,7 @@ class System:
         self.members: dict[str, Member] = {}
         self.realtime = realtime
         self.link_options = link_options
+        self.max_late_steps = max_late_steps
         if dcp_route not in DCP_ROUTES:
             raise MasterError(
                 f"unknown DCP route {dcp_route!r}; choose one of {', '.join(DCP_ROUTES)}", file=self.file
@@ -209,7 +211,9 @@ class System:
                 file=str(path),
                 component=component,
             )
-        return load_dcp_slave(component, data, str(path), index, self.realtime, self.link_options)
+        return load_dcp_slave(
+            component, data, str(path), index, self.realtime, self.link_options, self.max_late_steps
+        )
 
     def _load(
         self, description: ComponentDescription, override: Path | None, echo_log: bool, index: int
@@ -229,7 +233,9 @@ class System:
         else:
             label, data = f"{self.file}!{description.fmu_source}", description.fmu_bytes_loader()
         if is_slave_description(data):  # a component whose source is a DCP slave description
-            return load_dcp_slave(description.name, data, label, index, self.realtime, self.link_options)
+            return load_dcp_slave(
+                description.name, data, label, index, self.realtime, self.link_options, self.max_late_steps
+            )
         unpacked = unpack_fmu(data, label, description.name)
         return load_slave(description.name, unpacked, label, echo_log=echo_log)
 

@@ -127,7 +127,7 @@ class RealTimeTimer:
 
 FLOOR_PERIOD_S = 1e-3  # [s] a floor's wake-ups: the period of the master's steps and the slave's ticks
 # [s] a wake-up later than each is counted; 10 ms: a stall that ends an SRT run over DCP at a 1 ms step
-# (master.dcp.remote's max_late_steps)
+# (master.dcp.remote's MAX_LATE_STEPS)
 FLOOR_THRESHOLDS_S = (1e-4, 5e-4, 1e-3, 5e-3, 1e-2)
 
 

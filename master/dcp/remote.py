@@ -165,21 +165,25 @@ class PeerRoute:
         }
 
 
+MAX_LATE_STEPS = 10
+"""The SRT steps in a row without new outputs from a DCP slave that a run tolerates by default (each keeps
+the last values), while the newest output is also older than that many steps' time: steps that the master
+runs back to back after an overrun of its own come faster than the slave's clock and do not count against
+the slave. 10: 10 ms at the 1 ms step, where a control loop of this crane still holds (the run's option
+``dcp_max_late_steps``, ``--dcp-max-late-steps``, sets another)."""
+
+
 @dataclass(frozen=True)
 class LinkOptions:
-    """How long the master waits for a DCP slave, and how much of a soft real-time link may fail.
+    """How long the master waits for a DCP slave.
 
     ``response_timeout_s``: for each acknowledgement and state notification of a step or of stopping;
     ``setup_timeout_s``: for those of register, configuration, initialisation and the first step (in SRT:
     for the first outputs after the slave's clock started), in which a slave may load and compile its
-    model; ``max_late_steps``: SRT steps in a row without new outputs from the slave that the run tolerates
-    (each keeps the last values) while the newest output is also older than that many steps' time: steps
-    that the master runs back to back after an overrun of its own come faster than the slave's clock and do
-    not count against the slave."""
+    model. (How many late SRT steps a run tolerates is a run option, :data:`MAX_LATE_STEPS`.)"""
 
     response_timeout_s: float = 5.0
     setup_timeout_s: float = 120.0
-    max_late_steps: int = 10
 
 
 class DcpLinkError(FmuCallError):
@@ -204,16 +208,20 @@ def load_dcp_slave(
     index: int,
     realtime: bool,
     options: LinkOptions | None = None,
+    max_late_steps: int = MAX_LATE_STEPS,
 ) -> DcpSlave:
     """The DCP slave that the slave description ``data`` (read from ``label``) describes, as the component
     at ``index`` of its system: its DCP id is ``index + 1`` (1..255), its outputs' and inputs' data ids
-    ``2 index + 1`` and ``2 index + 2``, unique in the system."""
+    ``2 index + 1`` and ``2 index + 2``, unique in the system. ``max_late_steps``: the late SRT steps in a
+    row it tolerates (:data:`MAX_LATE_STEPS`)."""
     description = read_slave_description(data, label)
     if index >= MAX_SLAVE_ID:
         raise MasterError(
             "a system of DCP slaves has at most 255 components", file=label, component=component
         )
-    return DcpSlave(component, description, index + 1, (2 * index + 1, 2 * index + 2), realtime, options)
+    return DcpSlave(
+        component, description, index + 1, (2 * index + 1, 2 * index + 2), realtime, options, max_late_steps
+    )
 
 
 def _ipv4_address(host: str, element: str, description: SlaveDescription, component: str) -> str:
@@ -260,6 +268,7 @@ class DcpSlave:
         data_ids: tuple[int, int],
         realtime: bool,
         options: LinkOptions | None = None,
+        max_late_steps: int = MAX_LATE_STEPS,
     ) -> None:
         self.component = component
         self.description = description
@@ -267,6 +276,7 @@ class DcpSlave:
         self.slave_id = slave_id
         self.output_data_id, self.input_data_id = data_ids
         self.options = options or LinkOptions()
+        self.max_late_steps = max_late_steps
         self.op_mode = OpMode.SRT if realtime else OpMode.NRT
         self.address = (
             _ipv4_address(description.control_host, "Control", description, component),
@@ -1023,12 +1033,12 @@ class DcpSlave:
                         f"no outputs within {self.options.setup_timeout_s:g} s of its clock's start"
                     )
             elif (
-                self.link.late_run > self.options.max_late_steps
-                and now - self._newest_output_at > self.options.max_late_steps * step_size
+                self.link.late_run > self.max_late_steps
+                and now - self._newest_output_at > self.max_late_steps * step_size
             ):
                 raise self._fail(
                     f"no new outputs for {self.link.late_run} steps in a row (more than the "
-                    f"{self.options.max_late_steps} tolerated; the last arrived "
+                    f"{self.max_late_steps} tolerated, --dcp-max-late-steps; the last arrived "
                     f"{1e3 * (now - self._newest_output_at):.1f} ms ago)"
                 )
         self._steps_done += 1

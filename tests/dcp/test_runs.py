@@ -82,16 +82,18 @@ def test_nrt_benchmark_with_the_controller_served_gives_the_same_bytes(
     assert "demands                     met" in remote.stdout.replace("hard demands", "demands")
 
 
-def _srt_run(example_fmus, description: Path, out: Path, stop_time: float = 2.0, **options):
+def _srt_run(
+    example_fmus, description: Path, out: Path, stop_time: float = 2.0, max_late_steps: int = 1000, **options
+):
     """An SRT run; the tests tolerate 1000 late steps in a row (1 s) but where they test that limit: another
     test file may load the machine meanwhile (the counts are what they test)."""
-    options.setdefault("max_late_steps", 1000)
     return simulate(
         example_fmus["ssp"],
         stop_time=stop_time,
         dcp={"plant": description},
         realtime=True,
         out_dir=out,
+        dcp_max_late_steps=max_late_steps,
         link_options=LinkOptions(**options),
     )
 
@@ -246,6 +248,8 @@ def test_srt_benchmark_with_the_controller_served_meets_the_hard_demands(
         "--dcp",
         f"controller={served.description}",
         "--realtime",
+        "--dcp-max-late-steps",  # as _srt_run: a stall of a loaded test machine is not the link's
+        "1000",
         "--require-demands",
         "--out",
         tmp_path / "srt",

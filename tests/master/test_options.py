@@ -33,6 +33,7 @@ EVERY_OPTION = RunOptions(
     results_format="parquet",
     realtime=True,
     catch_up=True,
+    dcp_max_late_steps=1000,
     plot=True,
     progress=False,
     echo_log=True,

@@ -288,6 +288,7 @@ def test_the_undamaged_copy_runs(master_oscillator_parts: dict[str, object], tmp
         (["--out", "{file}"], ["{file}", "the output folder is a file"]),
         (["--out", "{file}/results"], ["{file}/results", "is a file, not a folder"]),
         (["--set", "controller.gain_p=nan"], ["controller.gain_p", "not a number (NaN)"]),
+        (["--dcp-max-late-steps", "-1"], ["--dcp-max-late-steps must be a whole number of steps, at least"]),
     ],
 )
 def test_bad_options_are_refused_before_the_run(
