@@ -676,6 +676,7 @@ def _sample(state, parameters, flags, trajectory, m, commands):
                     parameters[_P_FFF_FLOW_GAIN],
                     parameters[_P_FFF_VOLUME],
                     parameters[_P_FFF_SPOOL_TIME_CONSTANT],
+                    parameters[_P_DEAD_VOLUME + 2],  # the assumed air fraction, the pilot's oil
                     state[_S_FFF_TARGET],
                     state[_S_FFF_PILOT],
                     state[_S_FFF_TIME],

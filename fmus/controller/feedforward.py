@@ -45,7 +45,7 @@ import math
 
 from numba import njit
 
-from ..common.oil_properties import effective_bulk_modulus
+from ..common.oil_properties import AIR_VOLUME_FRACTION, effective_bulk_modulus
 from .discretisation import python_max, python_min
 from .rig_constants import (
     DISPLACEMENT_PER_RADIAN,
@@ -100,6 +100,7 @@ def flow_feedforward(
     flow_gain: float,
     volume: float,
     spool_time_constant: float,
+    air_volume_fraction: float,
     closing_pressure: float,
     pilot_pressure: float,
     time: float,
@@ -109,24 +110,25 @@ def flow_feedforward(
 
     omega_FFF is the scaled mean of Q_in over the coming sample, at ``time`` [s] since the POCVs opened,
     from p_3/2 = ``pilot_pressure`` towards p_A,con = ``closing_pressure`` [Pa]. Within the sample x_v is
-    taken at the midpoint and beta_eff at a predicted midpoint pressure; the volume taken in is V_3/2 times
-    the integral of dp/beta_eff(p) (Simpson's rule), since the oil in V_3/2 is compressed, not displaced.
+    taken at the midpoint and beta_eff (eq 4.26, with the assumed ``air_volume_fraction``) at a predicted
+    midpoint pressure; the volume taken in is V_3/2 times the integral of dp/beta_eff(p) (Simpson's rule),
+    since the oil in V_3/2 is compressed, not displaced.
     """
+
+    def beta(pressure: float) -> float:
+        return effective_bulk_modulus(pressure, air_volume_fraction=air_volume_fraction)
+
     spool = 1.0 - math.exp(-(time + 0.5 * sample_time) / spool_time_constant)  # x_v (appendix I)
     start = pilot_pressure
     target = closing_pressure
     root = math.sqrt(python_max(target - start, 0.0))
     gain = spool * flow_gain / volume  # d p/dt = gain beta(p) sqrt(p_A,con - p)
-    predicted_root = python_max(root - 0.25 * gain * effective_bulk_modulus(start) * sample_time, 0.0)
+    predicted_root = python_max(root - 0.25 * gain * beta(start) * sample_time, 0.0)
     middle = target - predicted_root * predicted_root
-    new_root = python_max(root - 0.5 * gain * effective_bulk_modulus(middle) * sample_time, 0.0)
+    new_root = python_max(root - 0.5 * gain * beta(middle) * sample_time, 0.0)
     end = target - new_root * new_root
     middle = 0.5 * (start + end)
-    compliance = (
-        1.0 / effective_bulk_modulus(start)
-        + 4.0 / effective_bulk_modulus(middle)
-        + 1.0 / effective_bulk_modulus(end)
-    ) / 6.0
+    compliance = (1.0 / beta(start) + 4.0 / beta(middle) + 1.0 / beta(end)) / 6.0
     flow = (end - start) * compliance * volume / sample_time  # mean Q_in [m^3/s]
     return scale * flow / (DISPLACEMENT_PER_RADIAN * VOLUMETRIC_EFFICIENCY), end
 
@@ -145,6 +147,7 @@ class ReopeningFlowFeedForward:
     """
 
     __slots__ = (
+        "air_volume_fraction",
         "flow_gain",
         "pilot_pressure",
         "scale",
@@ -160,8 +163,10 @@ class ReopeningFlowFeedForward:
         flow_gain: float = PILOT_VALVE_FLOW_GAIN,
         volume: float = PILOT_VOLUME,
         spool_time_constant: float = PILOT_SPOOL_TIME_CONSTANT,
+        air_volume_fraction: float = AIR_VOLUME_FRACTION,
     ) -> None:
         self.scale = float(scale)
+        self.air_volume_fraction = float(air_volume_fraction)  # the oil model's (eq 4.26)
         self.flow_gain = float(flow_gain)
         self.volume = float(volume)
         self.spool_time_constant = float(spool_time_constant)
@@ -182,6 +187,7 @@ class ReopeningFlowFeedForward:
             self.flow_gain,
             self.volume,
             self.spool_time_constant,
+            self.air_volume_fraction,
             self.target_pressure,
             self.pilot_pressure,
             self.time,

@@ -386,7 +386,8 @@ REAL_PARAMETERS = (
         "assumed_air_volume_fraction",
         _DEFAULTS.rigid_boom.air_volume_fraction,
         "1",
-        "air content the compressibility feed-forward's oil model assumes (eq 4.26)",
+        "air content the controller's oil model assumes: compressibility and flow feed-forwards, flow gain"
+        " estimate (eq 4.26)",
         0.0,
         0.2,
     ),

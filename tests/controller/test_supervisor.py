@@ -15,6 +15,7 @@ from fmus.controller.feedforward import ReopeningFlowFeedForward, pressure_feedf
 from fmus.controller.linear_plant import boom_angle_model
 from fmus.controller.mode_logic import Mode, Reason
 from fmus.controller.pressure_controllers import scheduled_proportional_gain
+from fmus.controller.reference_pressure import RigidBoomModel
 from fmus.controller.rig_constants import (
     DISPLACEMENT_PER_RADIAN,
     EXTERNAL_LEAKAGE_COEFFICIENT,
@@ -234,11 +235,17 @@ def test_head_start_and_delayed_opening():
     assert seen[len(closed)][0] and seen[len(closed)][2] == 0.0
 
 
-def test_flow_feedforward_against_a_radau_reference():
+@pytest.mark.parametrize("air", [0.009, 0.02])
+def test_flow_feedforward_against_a_radau_reference(air):
     # The pilot-volume model inside the FFF: d p/dt = x_v(t) K beta(p)/V sqrt(p_A,con - p),
-    # x_v = 1 - e^(-t/tau); the volume taken in must match a Radau solution within 1 %.
-    fff = ReopeningFlowFeedForward(scale=1.0)
+    # x_v = 1 - e^(-t/tau), beta of the assumed air (eq 4.26); the volume taken in must match a Radau
+    # solution within 1 %.
+    fff = ReopeningFlowFeedForward(scale=1.0, air_volume_fraction=air)
     target, start = 75e5, 3e5
+
+    def bulk_modulus_of_the_air(pressure):
+        return bulk_modulus(pressure, air_volume_fraction=air)
+
     fff.start(target, start)
     steps = 300
     speeds = np.array([fff.update(T) for _ in range(steps)])
@@ -246,7 +253,8 @@ def test_flow_feedforward_against_a_radau_reference():
 
     def rate(t, p):
         spool = 1.0 - math.exp(-t / fff.spool_time_constant)
-        return [spool * fff.flow_gain * bulk_modulus(p[0]) / fff.volume * math.sqrt(max(target - p[0], 0))]
+        beta = bulk_modulus_of_the_air(p[0])
+        return [spool * fff.flow_gain * beta / fff.volume * math.sqrt(max(target - p[0], 0))]
 
     time = np.arange(1, steps + 1) * T
     reference = solve_ivp(rate, (0.0, time[-1]), [start], method="Radau", rtol=1e-10, atol=1e-3, t_eval=time)
@@ -254,10 +262,44 @@ def test_flow_feedforward_against_a_radau_reference():
     volumes = []
     for p_end in reference.y[0]:
         ps = np.linspace(start, p_end, 2001)
-        volumes.append(fff.volume * np.trapezoid(1.0 / np.array([bulk_modulus(p) for p in ps]), ps))
+        compliance = 1.0 / np.array([bulk_modulus_of_the_air(p) for p in ps])
+        volumes.append(fff.volume * np.trapezoid(compliance, ps))
     volumes = np.array(volumes)
     assert np.max(np.abs(pilot - volumes)) < 0.01 * volumes[-1]
     assert speeds[0] > 0.0 and speeds[-1] < 0.05 * np.max(speeds)  # the flow dies out as p_3/2 -> p_A,con
+
+
+def test_the_reopenings_flow_feedforward_takes_the_assumed_air():
+    """The supervisor's FFF (its compiled kernel) is the pilot model with `assumed_air_volume_fraction`'s oil,
+    the one the compressibility feed-forward assumes: 2 % air asks more than the model's 0.9 %."""
+
+    def reopening_pulse(air: float) -> tuple[list[float], float]:
+        settings = ControllerSettings(
+            start_from_measured_angle=False,
+            hold_request_from_trajectory=True,
+            reopening_feedforward=1,
+            rigid_boom=RigidBoomModel(air_volume_fraction=air),
+        )
+        supervisor = Supervisor(settings)
+        _, end = supervisor.trajectory.hold_window
+        pulse, closing = [], None
+        for k in range(round((end + 0.5) / T)):
+            angle, _ = supervisor.trajectory.sample(k * T)
+            commands = supervisor.step(_measure(angle=angle))
+            if commands.mode == Mode.REOPENING and commands.pocv_open:
+                pulse.append(commands.flow_feedforward)
+                closing = commands.closing_pressure
+        return pulse, closing
+
+    pulses = {}
+    for air in (0.009, 0.02):
+        pulse, closing = reopening_pulse(air)
+        model = ReopeningFlowFeedForward(air_volume_fraction=air)
+        model.start(closing, P_B0)  # the pilot volume starts at p_acc
+        assert len(pulse) > 10
+        assert pulse == pytest.approx([model.update(T) for _ in pulse], rel=1e-12)
+        pulses[air] = sum(pulse)
+    assert pulses[0.02] > 1.3 * pulses[0.009]
 
 
 def test_pressure_feedforward_laws():
