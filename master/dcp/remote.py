@@ -252,6 +252,19 @@ def _common_divisor_allowed(ticks: int, outputs: list[DcpVariable]) -> int | Non
     return None
 
 
+def _start_values(description: SlaveDescription) -> dict[str, Any]:
+    """The start values of the description's numeric and Boolean variables, by name, as values (those whose
+    text does not parse are left out)."""
+    values: dict[str, Any] = {}
+    for variable in description.variables.values():
+        if variable.start is not None and variable.type_name in ("Real", "Integer", "Boolean"):
+            try:
+                values[variable.name] = parse_value(variable.start, variable.type_name)
+            except ValueError:
+                pass
+    return values
+
+
 class DcpSlave:
     """A DCP slave, described by its slave description file, as a component of the system (a
     :class:`master.slave_interface.Slave`)."""
@@ -303,13 +316,7 @@ class DcpSlave:
         self._heartbeat: Heartbeat | None = None
         self.state: State | None = None
         self._buffers: list[ExchangeBuffer] = []
-        self._values: dict[str, Any] = {}  # the last known value of each variable, by name
-        for variable in description.variables.values():
-            if variable.start is not None and variable.type_name in ("Real", "Integer", "Boolean"):
-                try:
-                    self._values[variable.name] = parse_value(variable.start, variable.type_name)
-                except ValueError:
-                    pass
+        self._values = _start_values(description)  # the last known value of each variable, by name
         self._inputs: list[str] = []  # the input data id's variables in position order
         self._outputs: list[str] = []
         self._input_struct: struct.Struct | None = None
