@@ -481,7 +481,7 @@ OUTPUTS = (
     Output(
         "estimated_leakage_multiplier",
         1.0,
-        "",
+        "1",
         "m_hat, the pump leakage relative to the nominal model (1 unless leakage_estimation)",
     ),
     Output(
