@@ -146,7 +146,7 @@ def run_scenario(
             "contract's outputs (docs/interfaces.md)",
             file=str(scenario.file),
         )
-    # what crane_metrics, evaluate_run and the energy balance read, a third of the 71 columns
+    # what crane_metrics, evaluate_run and the energy balance read: 36 of the benchmark's 75 columns
     result.read_columns(
         [
             "time",
