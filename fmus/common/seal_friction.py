@@ -22,8 +22,9 @@ pivot keeps the rest (:func:`identified_seal_torque`): tau_cou,pivot = tau_cou -
 r = dx/dtheta1 the lever arm, so that at that point the pump-controlled crane's total Coulomb torque stays the
 thesis' (docs/mechanics.md, "Friction").
 
-The functions take floats and are numba-compatible (the hydraulics compile them: seal_friction.py there);
-none calls another, so that each compiles on its own; they import nothing. Forces in N, pressures in Pa
+The functions take floats and are numba-compatible (the hydraulics compile :func:`coulomb_force` and
+:func:`seal_friction_force`, seal_friction.py there, and call the one with the other's result); neither calls
+another function, so that each compiles on its own; they import nothing. Forces in N, pressures in Pa
 (gauge), velocities in m/s, torques in N m.
 """
 
@@ -64,14 +65,14 @@ def coulomb_force(pressure_A, pressure_B, preload, coefficient_A, coefficient_B)
     return preload + coefficient_A * max(pressure_A, 0.0) + coefficient_B * max(pressure_B, 0.0)
 
 
-def seal_friction_force(velocity, pressure_A, pressure_B, preload, coefficient_A, coefficient_B, threshold):
-    """F_s [N], with the sign of the piston velocity v [m/s]: sign(v) F_C, F_C v / v_band in the band."""
-    force = preload + coefficient_A * max(pressure_A, 0.0) + coefficient_B * max(pressure_B, 0.0)  # F_C
+def seal_friction_force(velocity, coulomb, threshold):
+    """F_s [N] of the Coulomb force F_C = ``coulomb`` [N] (:func:`coulomb_force`), with the sign of the piston
+    velocity v [m/s]: sign(v) F_C, F_C v / v_band in the band |v| < v_band = ``threshold``."""
     if velocity >= threshold:
-        return force
+        return coulomb
     if velocity <= -threshold:
-        return -force
-    return force * velocity / threshold
+        return -coulomb
+    return coulomb * velocity / threshold
 
 
 def identified_seal_torque(lever_arm: float) -> float:

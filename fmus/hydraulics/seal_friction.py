@@ -25,21 +25,21 @@ from .parameters import (
 
 __all__ = ["rod_force", "seal_friction_force", "seal_friction_power"]
 
+_coulomb_force = njit(cache=True)(seal_friction.coulomb_force)
 _seal_friction_force = njit(cache=True)(seal_friction.seal_friction_force)
 
 
 @njit(cache=True)
 def seal_friction_force(velocity: float, pressure_A: float, pressure_B: float, parameters) -> float:
     """F_s [N] at the piston velocity xdot [m/s] and the chamber pressures [Pa]: it has the sign of xdot."""
-    return _seal_friction_force(
-        velocity,
+    coulomb = _coulomb_force(
         pressure_A,
         pressure_B,
         parameters[SEAL_FRICTION_PRELOAD],
         parameters[SEAL_FRICTION_COEFFICIENT_A],
         parameters[SEAL_FRICTION_COEFFICIENT_B],
-        parameters[SEAL_FRICTION_THRESHOLD_VELOCITY],
     )
+    return _seal_friction_force(velocity, coulomb, parameters[SEAL_FRICTION_THRESHOLD_VELOCITY])
 
 
 @njit(cache=True)
