@@ -278,13 +278,20 @@ def test_the_estimate_keeps_the_thesis_demands_where_the_nominal_gain_misses_the
 def test_a_state_saved_while_learning_continues_bit_for_bit(learning_run):
     """Saved while g_raise is on its way to 0.9 (below 0.98), restored into a new supervisor and fed the same
     measurements: every command of the rest of the run is the same, to the last bit."""
-    _, commands, measurements, saved, settings = learning_run
+    first, again = _rest_of_the_run_restored(learning_run)
+    commands = learning_run[1]
+    assert 0.98 > commands[first - 1].estimated_flow_gain_raising > 0.95  # learning
+    assert again == commands[first:]
+
+
+def _rest_of_the_run_restored(run) -> tuple[int, list]:
+    """(the first sample after the saved state, the commands of a new supervisor that loaded the state and
+    was fed the run's measurements from there on), for a run of :func:`_track` with the estimate."""
+    _, _, measurements, saved, settings = run
     restored = Supervisor(settings)
     restored.load_state_vector(saved)
     first = restored.sample_count
-    assert 0.98 > commands[first - 1].estimated_flow_gain_raising > 0.95  # learning
-    again = [restored.step(m) for m in measurements[first:]]
-    assert again == commands[first:]
+    return first, [restored.step(m) for m in measurements[first:]]
 
 
 @pytest.fixture(scope="module")
@@ -419,9 +426,5 @@ def test_the_trajectory_slows_to_what_a_short_pump_delivers_within_the_speed_lim
 def test_a_state_saved_while_the_trajectory_slows_continues_bit_for_bit(slow_pump_run):
     """Saved while g_raise falls to 0.9 in the move up (the rate following it), restored and fed the same
     measurements: every command of the rest of the run is the same, to the last bit."""
-    _, commands, measurements, saved, settings = slow_pump_run
-    restored = Supervisor(settings)
-    restored.load_state_vector(saved)
-    first = restored.sample_count
-    again = [restored.step(m) for m in measurements[first:]]
-    assert again == commands[first:]
+    first, again = _rest_of_the_run_restored(slow_pump_run)
+    assert again == slow_pump_run[1][first:]
